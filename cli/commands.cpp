@@ -1,0 +1,31 @@
+#include "cli/commands.h"
+
+#include <map>
+#include <string>
+
+namespace motif::cli {
+namespace {
+std::map<CLI::App*, Action>& actions() {
+  static std::map<CLI::App*, Action> a;
+  return a;
+}
+void add(CLI::App& app, Action (*reg)(CLI::App&)) {
+  const size_t before = app.get_subcommands({}).size();
+  Action action = reg(app);
+  auto subs = app.get_subcommands({});
+  if (subs.size() > before) actions()[subs.back()] = std::move(action);
+}
+}  // namespace
+
+void register_all(CLI::App& app) {
+  add(app, register_inspect);
+}
+
+void run_selected(CLI::App& app) {
+  for (auto* sub : app.get_subcommands()) {
+    auto it = actions().find(sub);
+    if (it != actions().end()) it->second();
+  }
+}
+
+}  // namespace motif::cli

@@ -1,0 +1,19 @@
+// Subcommand registry. Each cli/cmd_<name>.cpp defines one `register_<name>(CLI::App&)` that adds
+// its subcommand and returns the action to run when it is selected.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+
+namespace motif::cli {
+
+using Action = std::function<void()>;
+
+void register_all(CLI::App& app);
+void run_selected(CLI::App& app);
+
+// One per command file; add new ones to commands.cpp.
+Action register_inspect(CLI::App& app);
+
+}  // namespace motif::cli

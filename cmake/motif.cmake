@@ -1,0 +1,43 @@
+# Shared build helpers: warnings, the one torch PCH, library and test definitions.
+
+add_library(motif_warnings INTERFACE)
+target_compile_options(motif_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wno-unused-parameter)
+if(MOTIF_WERROR)
+  target_compile_options(motif_warnings INTERFACE -Werror)
+endif()
+
+# motif_library(NAME SRCS ... DEPS ... [NO_PCH])
+# One static library per folder. The first library created with PCH owns <torch/torch.h>'s
+# precompiled header; every later one reuses it (same flags, so one ~560 MB .gch for the build).
+set(MOTIF_PCH_OWNER "" CACHE INTERNAL "")
+function(motif_use_pch target)
+  if(NOT MOTIF_PCH)
+    return()
+  endif()
+  if(MOTIF_PCH_OWNER STREQUAL "")
+    target_precompile_headers(${target} PRIVATE <torch/torch.h>)
+    set(MOTIF_PCH_OWNER ${target} CACHE INTERNAL "")
+  else()
+    target_precompile_headers(${target} REUSE_FROM ${MOTIF_PCH_OWNER})
+  endif()
+endfunction()
+
+function(motif_library name)
+  cmake_parse_arguments(ARG "NO_PCH" "" "SRCS;DEPS" ${ARGN})
+  add_library(${name} STATIC ${ARG_SRCS})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE motif_warnings)
+  if(NOT ARG_NO_PCH)
+    motif_use_pch(${name})
+  endif()
+endfunction()
+
+# motif_test(NAME SRCS ... DEPS ...): one gtest binary per library, discovered into ctest.
+function(motif_test name)
+  cmake_parse_arguments(ARG "" "" "SRCS;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SRCS})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} motif_test_support GTest::gmock GTest::gtest_main motif_warnings)
+  motif_use_pch(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
+endfunction()

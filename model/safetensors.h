@@ -1,0 +1,67 @@
+// safetensors reader and writer (format: huggingface/safetensors README, "Format").
+//   bytes 0..7   u64 little-endian header length N
+//   bytes 8..8+N JSON {name: {dtype, shape, data_offsets:[begin,end]}, "__metadata__": {str: str}}
+//   rest         data buffer; offsets are relative to it, must tile it exactly (no holes/overlaps)
+// Files are mmap'd (copy-on-write) and tensors are zero-copy views that keep the mapping alive.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace motif::model {
+
+struct TensorInfo {
+  std::string name;
+  std::string dtype;  // safetensors spelling: F32, BF16, I64, ...
+  std::vector<int64_t> shape;
+  uint64_t begin = 0;  // relative to the data buffer
+  uint64_t end = 0;
+};
+
+class SafetensorsFile {
+ public:
+  // Opens and validates; throws WeightError naming the file (and tensor) on any problem.
+  static std::shared_ptr<SafetensorsFile> open(const std::string& path);
+  ~SafetensorsFile();
+  SafetensorsFile(const SafetensorsFile&) = delete;
+  SafetensorsFile& operator=(const SafetensorsFile&) = delete;
+
+  const std::string& path() const { return path_; }
+  const std::map<std::string, TensorInfo>& tensors() const { return tensors_; }
+  const std::map<std::string, std::string>& metadata() const { return metadata_; }
+  bool contains(const std::string& name) const { return tensors_.count(name) != 0; }
+  const TensorInfo& info(const std::string& name) const;
+
+  // Zero-copy view over the mapping (writes are private to this process).
+  at::Tensor tensor(const std::string& name) const;
+
+ private:
+  SafetensorsFile() = default;
+  std::string path_;
+  void* map_ = nullptr;
+  size_t map_size_ = 0;
+  uint64_t data_start_ = 0;
+  std::map<std::string, TensorInfo> tensors_;
+  std::map<std::string, std::string> metadata_;
+  std::weak_ptr<SafetensorsFile> self_;
+};
+
+// Bytes per element for a safetensors dtype string; throws for unknown dtypes.
+size_t dtype_size(const std::string& dtype);
+std::string dtype_name(c10::ScalarType type);
+c10::ScalarType dtype_to_scalar(const std::string& dtype, const std::string& where);
+
+// Writes tensors (made contiguous, CPU) in the reference writer's order: descending alignment,
+// then name; header padded with spaces to a multiple of 8; __metadata__ always has format=pt.
+// Written to a temporary name and renamed, so `path` is either old or complete.
+void write_safetensors(const std::string& path,
+                       const std::vector<std::pair<std::string, at::Tensor>>& tensors,
+                       std::map<std::string, std::string> metadata = {});
+
+}  // namespace motif::model

@@ -1,0 +1,109 @@
+#include "tests/support/test_support.h"
+
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <mutex>
+#include <vector>
+
+namespace motif::test {
+namespace fs = std::filesystem;
+
+std::string fixture(const std::string& rel) {
+  const std::string path = std::string(MOTIF_FIXTURES_DIR) + "/" + rel;
+  if (!fs::exists(path)) throw std::runtime_error("missing test fixture: " + path);
+  return path;
+}
+
+namespace {
+std::vector<std::string>& temp_dirs() {
+  static std::vector<std::string> dirs;
+  return dirs;
+}
+void cleanup() {
+  for (const auto& d : temp_dirs()) {
+    std::error_code ignored;
+    fs::remove_all(d, ignored);
+  }
+}
+}  // namespace
+
+std::string temp_dir(const std::string& tag) {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    temp_dirs();  // construct before registering, so it is destroyed after cleanup runs
+    std::atexit(cleanup);
+  });
+  const char* base = std::getenv("TMPDIR");
+  std::string tmpl = std::string(base ? base : "/tmp") + "/motif-" + tag + "-XXXXXX";
+  std::vector<char> buf(tmpl.begin(), tmpl.end());
+  buf.push_back('\0');
+  if (::mkdtemp(buf.data()) == nullptr) throw std::runtime_error("mkdtemp failed for " + tmpl);
+  temp_dirs().emplace_back(buf.data());
+  return temp_dirs().back();
+}
+
+std::string motif_binary() { return MOTIF_BINARY_PATH; }
+
+int run_command(const std::string& command, std::string* output) {
+  const std::string full = command + " 2>&1";
+  FILE* pipe = ::popen(full.c_str(), "r");
+  if (pipe == nullptr) return -1;
+  std::array<char, 4096> buf{};
+  std::string out;
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
+  const int status = ::pclose(pipe);
+  if (output != nullptr) *output = out;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+Diff diff(const at::Tensor& actual, const at::Tensor& expected) {
+  Diff d;
+  auto a = actual.detach().to(at::kDouble).reshape(-1);
+  auto e = expected.detach().to(at::kDouble).reshape(-1);
+  if (a.numel() == 0) return d;
+  auto abs = (a - e).abs();
+  d.where = abs.argmax().item<int64_t>();
+  d.max_abs = abs.max().item<double>();
+  d.max_rel = (abs / e.abs().clamp_min(1e-12)).max().item<double>();
+  return d;
+}
+
+static ::testing::AssertionResult compare(const std::string& name, const at::Tensor& actual,
+                                          const at::Tensor& expected, double tol, bool relative) {
+  if (actual.sizes() != expected.sizes()) {
+    return ::testing::AssertionFailure() << name << ": shape " << actual.sizes() << " vs expected "
+                                         << expected.sizes();
+  }
+  Diff d = diff(actual, expected);
+  double measure = d.max_abs;
+  if (relative) {
+    // Relative to the tensor's scale: max|a-e| / max|e| (robust to near-zero entries).
+    const double scale = expected.detach().to(at::kDouble).abs().max().item<double>();
+    measure = d.max_abs / std::max(scale, 1e-30);
+  }
+  if (measure <= tol) return ::testing::AssertionSuccess();
+  auto a = actual.detach().to(at::kDouble).reshape(-1);
+  auto e = expected.detach().to(at::kDouble).reshape(-1);
+  return ::testing::AssertionFailure()
+         << name << ": " << (relative ? "relative" : "max abs") << " diff " << measure << " > "
+         << tol << " at flat index " << d.where << " (actual " << a[d.where].item<double>()
+         << ", expected " << e[d.where].item<double>() << ")";
+}
+
+::testing::AssertionResult all_close(const std::string& name, const at::Tensor& actual,
+                                     const at::Tensor& expected, double atol) {
+  return compare(name, actual, expected, atol, false);
+}
+
+::testing::AssertionResult rel_close(const std::string& name, const at::Tensor& actual,
+                                     const at::Tensor& expected, double rtol) {
+  return compare(name, actual, expected, rtol, true);
+}
+
+}  // namespace motif::test

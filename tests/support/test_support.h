@@ -1,0 +1,38 @@
+// Helpers shared by all test binaries: fixture paths, temp dirs, tensor comparison with a report
+// of the max abs diff and where it occurs (llm.c style), running the motif binary.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace motif::test {
+
+// tests/fixtures/<rel>; fails the test (throws) when the file is missing.
+std::string fixture(const std::string& rel);
+
+// A fresh empty directory under $TMPDIR, removed at process exit.
+std::string temp_dir(const std::string& tag);
+
+// Path of the built motif binary.
+std::string motif_binary();
+
+// Runs a shell command, returns its exit code; stdout+stderr captured into *output if given.
+int run_command(const std::string& command, std::string* output = nullptr);
+
+struct Diff {
+  double max_abs = 0.0;
+  double max_rel = 0.0;
+  int64_t where = -1;  // flat index of the max abs diff
+};
+Diff diff(const at::Tensor& actual, const at::Tensor& expected);
+
+// gtest assertion: shapes equal and max |a - e| <= atol.
+::testing::AssertionResult all_close(const std::string& name, const at::Tensor& actual,
+                                     const at::Tensor& expected, double atol);
+// gtest assertion: max |a - e| / max(|e|, tiny) <= rtol elementwise-by-tensor-norm.
+::testing::AssertionResult rel_close(const std::string& name, const at::Tensor& actual,
+                                     const at::Tensor& expected, double rtol);
+
+}  // namespace motif::test
