@@ -32,6 +32,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(SPM REQUIRED IMPORTED_TARGET sentencepiece)
 
 include(cmake/motif.cmake)
+configure_file(cmake/build_paths.h.in ${CMAKE_BINARY_DIR}/generated/motif/build_paths.h @ONLY)
 
 add_subdirectory(common)
 add_subdirectory(model)

@@ -1,0 +1,41 @@
+// y = x·Wᵀ (+ b) (+ delta(x)). The delta hook is where LoRA plugs in (lora/): the adapter's
+// tensors are registered as children of this module (`q_proj.lora_A.weight`, as PEFT names them).
+#pragma once
+
+#include <ATen/core/Tensor.h>
+#include <torch/nn/module.h>
+#include <torch/nn/pimpl.h>
+
+#include <memory>
+
+namespace motif::model {
+
+// Something added to a Linear's output, computed from its input (LoRA's scaling·B·A·dropout(x)).
+class LinearDelta {
+ public:
+  virtual ~LinearDelta() = default;
+  virtual at::Tensor forward(const at::Tensor& x) = 0;
+};
+
+class LinearImpl : public torch::nn::Module {
+ public:
+  LinearImpl(int64_t in_features, int64_t out_features, bool bias, const at::TensorOptions& options);
+
+  // x [..., in] -> [..., out]
+  at::Tensor forward(const at::Tensor& x);
+
+  void set_delta(std::shared_ptr<LinearDelta> delta) { delta_ = std::move(delta); }
+  const std::shared_ptr<LinearDelta>& delta() const { return delta_; }
+  void pretty_print(std::ostream& stream) const override;
+
+  int64_t in_features;
+  int64_t out_features;
+  at::Tensor weight;  // [out, in]
+  at::Tensor bias;    // [out] or undefined
+
+ private:
+  std::shared_ptr<LinearDelta> delta_;
+};
+TORCH_MODULE(Linear);
+
+}  // namespace motif::model
