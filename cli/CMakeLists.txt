@@ -1,4 +1,5 @@
 add_executable(motif
-  main.cpp commands.cpp cmd_inspect.cpp)
+  main.cpp commands.cpp model_options.cpp forward_runner.cpp
+  cmd_inspect.cpp cmd_forward.cpp cmd_convert.cpp)
 target_link_libraries(motif PRIVATE motif_model CLI11::CLI11 motif_warnings)
 motif_use_pch(motif)

@@ -8,5 +8,6 @@ target_compile_definitions(motif_test_support PRIVATE
 add_dependencies(motif_test_support motif)
 
 motif_test(model_tests
-  SRCS model/safetensors_test.cpp model/llava_parity_test.cpp
+  SRCS model/safetensors_test.cpp model/llava_parity_test.cpp model/weight_loader_test.cpp
+       model/cli_test.cpp
   DEPS motif_model)

@@ -1,0 +1,33 @@
+// motif convert --in SRC [--vision CLIP_SRC] [--config CONFIG] --out DIR --dtype bf16|f32
+// Any supported layout in, one project checkpoint out (model.safetensors + config.json).
+#include "cli/commands.h"
+#include "cli/model_options.h"
+#include "common/log.h"
+#include "model/checkpoint.h"
+
+namespace motif::cli {
+
+Action register_convert(CLI::App& app) {
+  auto* cmd = app.add_subcommand("convert", "convert LLaVA-1.5 weights into a project checkpoint");
+  auto o = std::make_shared<ModelOptions>();
+  auto out = std::make_shared<std::string>();
+  cmd->add_option("--in", o->weights, "source weights (file, folder, shards, .bin)")->required();
+  cmd->add_option("--vision", o->vision, "separate CLIP checkpoint (vision_model.*)");
+  cmd->add_option("--config", o->config, "config.json / YAML / preset (default: beside --in)");
+  cmd->add_option("--out", *out, "output folder")->required();
+  cmd->add_option("--dtype", o->dtype, "stored dtype: bf16 or f32")->required();
+  return [o, out] {
+    auto spec = o->spec();
+    const auto stored = spec.dtype;
+    spec.dtype = at::kFloat;
+    if (stored == at::kBFloat16) spec.dtype = at::kBFloat16;  // avoid an fp32 copy of a 7B model
+    auto loaded = model::load_model(spec);
+    log_info("loaded {} tensors ({}), skipped {} unused", loaded.report.loaded,
+             model::layout_name(loaded.report.layout), loaded.report.skipped.size());
+    model::save_checkpoint(loaded.model, loaded.config, *out, stored,
+                           {{"producer", "motif convert"}, {"source", o->weights}});
+    log_info("wrote {}/model.safetensors and {}/config.json", *out, *out);
+  };
+}
+
+}  // namespace motif::cli

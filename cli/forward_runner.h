@@ -1,0 +1,16 @@
+#pragma once
+
+#include <string>
+
+#include "model/checkpoint.h"
+
+namespace motif::cli {
+
+struct ForwardArgs {
+  std::string inputs, out, adapter;
+  bool grads = false;
+};
+
+void run_forward(const model::ModelSpec& spec, const ForwardArgs& args);
+
+}  // namespace motif::cli
