@@ -19,6 +19,8 @@ void add(CLI::App& app, Action (*reg)(CLI::App&)) {
 
 void register_all(CLI::App& app) {
   add(app, register_inspect);
+  add(app, register_tokenize);
+  add(app, register_preprocess);
 }
 
 void run_selected(CLI::App& app) {

@@ -15,5 +15,7 @@ void run_selected(CLI::App& app);
 
 // One per command file; add new ones to commands.cpp.
 Action register_inspect(CLI::App& app);
+Action register_tokenize(CLI::App& app);
+Action register_preprocess(CLI::App& app);
 
 }  // namespace motif::cli

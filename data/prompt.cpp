@@ -116,8 +116,12 @@ PromptIds tokenize_prompt(const Tokenizer& tok, const std::string& prompt,
   const int64_t space = tok.piece_to_id("\xe2\x96\x81");
   size_t supervised = 0;
   for (int64_t l : out.labels) supervised += l != kIgnoreIndex ? 1 : 0;
+  const auto tail_supervised = [&] {
+    return out.labels[n - 3] != kIgnoreIndex && out.labels[n - 2] != kIgnoreIndex &&
+           out.labels[n - 1] != kIgnoreIndex;
+  };
   if (n < 4 || out.ids[n - 1] != tok.eos_id() || out.ids[n - 3] != space || supervised != 3 ||
-      out.labels[n - 3] == kIgnoreIndex) {
+      !tail_supervised()) {
     throw DataError(fmt::format(
         "prompt tokenization: expected the ids to end in \"▁\" ({}), answer, \"</s>\" ({}) with "
         "exactly those 3 supervised; got {} ids ending {} {} {} with {} supervised",

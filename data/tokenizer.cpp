@@ -1,7 +1,6 @@
 #include "data/tokenizer.h"
 
 #include <dlfcn.h>
-#include <unistd.h>
 
 #include <array>
 #include <cstdlib>
