@@ -14,11 +14,13 @@ namespace motif::cli {
 
 Action register_preprocess(CLI::App& app) {
   auto* cmd = app.add_subcommand("preprocess", "LLaVA-1.5 image preprocessing to safetensors");
+
   struct Options {
     std::string image;
     int size = 336;
     std::string out;
   };
+
   auto opt = std::make_shared<Options>();
   cmd->add_option("--image", opt->image, "input image (png, jpg, ...)")->required();
   cmd->add_option("--size", opt->size, "output side S (336 for CLIP ViT-L/14-336)")
@@ -26,10 +28,10 @@ Action register_preprocess(CLI::App& app) {
   cmd->add_option("--out", opt->out, "output .safetensors")->required();
   return [opt] {
     const cv::Mat u8 = data::preprocess_u8(data::load_rgb(opt->image), opt->size);  // (S, S, 3)
-    model::write_safetensors(opt->out,
-                             {{"resized_u8", data::mat_to_u8_tensor(u8)},
-                              {"pixel_values", data::pixel_values(u8)}},
-                             {{"source", opt->image}, {"size", std::to_string(opt->size)}});
+    model::write_safetensors(
+        opt->out,
+        {{"resized_u8", data::mat_to_u8_tensor(u8)}, {"pixel_values", data::pixel_values(u8)}},
+        {{"source", opt->image}, {"size", std::to_string(opt->size)}});
     log_info("preprocess: {} -> {} ({}x{})", opt->image, opt->out, opt->size, opt->size);
   };
 }

@@ -5,25 +5,28 @@
 #include <optional>
 #include <string>
 
-#include "cli/commands.h"
-#include "data/tokenizer.h"
-
 #include <fmt/format.h>
 #include <fmt/ranges.h>
+
+#include "cli/commands.h"
+#include "data/tokenizer.h"
 
 namespace motif::cli {
 
 Action register_tokenize(CLI::App& app) {
   auto* cmd = app.add_subcommand("tokenize", "print the LLaVA token ids of a text as JSON");
+
   struct Options {
     std::string tokenizer;
     std::string text;
     int64_t image_token_id = data::kImageTokenIndex;
   };
+
   auto opt = std::make_shared<Options>();
   cmd->add_option("--tokenizer", opt->tokenizer, "SentencePiece tokenizer.model")->required();
   cmd->add_option("--text", opt->text, "text; each <image> becomes one image id")->required();
-  cmd->add_option("--image-token-id", opt->image_token_id,
+  cmd->add_option("--image-token-id",
+                  opt->image_token_id,
                   "id for <image> (default -200, LLaVA's IMAGE_TOKEN_INDEX)");
   return [opt] {
     const auto tok = data::Tokenizer::load(opt->tokenizer);

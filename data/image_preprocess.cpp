@@ -2,12 +2,12 @@
 
 #include <filesystem>
 
-#include "common/error.h"
-#include "data/pil_resample.h"
-
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "common/error.h"
+#include "data/pil_resample.h"
 
 namespace motif::data {
 
@@ -18,21 +18,27 @@ cv::Mat load_rgb(const std::string& path) {
   // IMREAD_UNCHANGED keeps the channel count and, like PIL, ignores EXIF orientation.
   const cv::Mat raw = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (raw.empty()) {
-    throw DataError(fmt::format("image '{}' could not be decoded (corrupt or unsupported format)",
-                                path));
+    throw DataError(
+        fmt::format("image '{}' could not be decoded (corrupt or unsupported format)", path));
   }
   if (raw.depth() != CV_8U) {
-    throw DataError(fmt::format("image '{}': expected 8 bits per channel, got OpenCV depth {}",
-                                path, raw.depth()));
+    throw DataError(fmt::format(
+        "image '{}': expected 8 bits per channel, got OpenCV depth {}", path, raw.depth()));
   }
   cv::Mat rgb;
   switch (raw.channels()) {
-    case 1: cv::cvtColor(raw, rgb, cv::COLOR_GRAY2RGB); break;
-    case 3: cv::cvtColor(raw, rgb, cv::COLOR_BGR2RGB); break;
-    case 4: cv::cvtColor(raw, rgb, cv::COLOR_BGRA2RGB); break;
+    case 1:
+      cv::cvtColor(raw, rgb, cv::COLOR_GRAY2RGB);
+      break;
+    case 3:
+      cv::cvtColor(raw, rgb, cv::COLOR_BGR2RGB);
+      break;
+    case 4:
+      cv::cvtColor(raw, rgb, cv::COLOR_BGRA2RGB);
+      break;
     default:
-      throw DataError(fmt::format("image '{}': expected 1, 3 or 4 channels, got {}", path,
-                                  raw.channels()));
+      throw DataError(
+          fmt::format("image '{}': expected 1, 3 or 4 channels, got {}", path, raw.channels()));
   }
   return rgb;
 }
@@ -41,7 +47,8 @@ cv::Mat expand2square(const cv::Mat& rgb, const std::array<uint8_t, 3>& backgrou
   MOTIF_CHECK(rgb.type() == CV_8UC3, "expand2square: expected CV_8UC3, got type {}", rgb.type());
   const int w = rgb.cols;
   const int h = rgb.rows;
-  if (w == h) return rgb.clone();
+  if (w == h)
+    return rgb.clone();
   const int side = std::max(w, h);
   cv::Mat canvas(side, side, CV_8UC3, cv::Scalar(background[0], background[1], background[2]));
   const int x = w > h ? 0 : (h - w) / 2;
@@ -57,8 +64,7 @@ cv::Mat resize_shortest_edge(const cv::Mat& rgb, int size) {
   const int short_side = std::min(w, h);
   const int long_side = std::max(w, h);
   // transformers get_resize_output_image_size(default_to_square=False): int() truncation.
-  const int new_long =
-      static_cast<int>(static_cast<double>(size) * long_side / short_side);
+  const int new_long = static_cast<int>(static_cast<double>(size) * long_side / short_side);
   const int new_w = w <= h ? size : new_long;
   const int new_h = w <= h ? new_long : size;
   return pil_resize_bicubic(rgb, new_w, new_h);
@@ -66,7 +72,10 @@ cv::Mat resize_shortest_edge(const cv::Mat& rgb, int size) {
 
 cv::Mat center_crop(const cv::Mat& rgb, int size) {
   MOTIF_CHECK(rgb.cols >= size && rgb.rows >= size,
-              "center_crop: image {}x{} is smaller than the crop {}", rgb.cols, rgb.rows, size);
+              "center_crop: image {}x{} is smaller than the crop {}",
+              rgb.cols,
+              rgb.rows,
+              size);
   const int top = (rgb.rows - size) / 2;
   const int left = (rgb.cols - size) / 2;
   return rgb(cv::Rect(left, top, size, size)).clone();

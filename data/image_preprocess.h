@@ -3,11 +3,11 @@
 // CLIPImageProcessor's resize of the shortest edge (PIL bicubic) and center crop. OpenCV only.
 #pragma once
 
-#include <opencv2/core.hpp>
-
 #include <array>
 #include <cstdint>
 #include <string>
+
+#include <opencv2/core.hpp>
 
 namespace motif::data {
 

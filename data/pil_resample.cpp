@@ -22,8 +22,10 @@ constexpr double kBicubicSupport = 2.0;
 double bicubic(double x) {
   constexpr double a = -0.5;
   x = std::fabs(x);
-  if (x < 1.0) return ((a + 2.0) * x - (a + 3.0)) * x * x + 1;
-  if (x < 2.0) return (((x - 5) * x + 8) * x - 4) * a;
+  if (x < 1.0)
+    return ((a + 2.0) * x - (a + 3.0)) * x * x + 1;
+  if (x < 2.0)
+    return (((x - 5) * x + 8) * x - 4) * a;
   return 0.0;
 }
 
@@ -50,9 +52,11 @@ Taps precompute_taps(int in_size, int out_size) {
     const double ss = 1.0 / filterscale;
     // Window [xmin, xmax) rounded to the nearest index and clipped to the image.
     int xmin = static_cast<int>(center - support + 0.5);
-    if (xmin < 0) xmin = 0;
+    if (xmin < 0)
+      xmin = 0;
     int xmax = static_cast<int>(center + support + 0.5);
-    if (xmax > in_size) xmax = in_size;
+    if (xmax > in_size)
+      xmax = in_size;
     const int n = xmax - xmin;
     double sum = 0.0;
     for (int x = 0; x < n; ++x) {
@@ -74,7 +78,8 @@ Taps precompute_taps(int in_size, int out_size) {
 
 // Fixed-point sum back to uint8: drop the fraction (floor), clamp to 0..255.
 uint8_t clip8(int64_t acc) {
-  if (acc < 0) return 0;
+  if (acc < 0)
+    return 0;
   const int64_t v = acc >> kPrecisionBits;
   return static_cast<uint8_t>(v > 255 ? 255 : v);
 }
@@ -127,13 +132,19 @@ cv::Mat resample_vertical(const cv::Mat& src, int out_h) {
 }  // namespace
 
 cv::Mat pil_resize_bicubic(const cv::Mat& src, int width, int height) {
-  MOTIF_CHECK(src.depth() == CV_8U && !src.empty(), "pil_resize_bicubic: expected a non-empty "
-              "8-bit image, got depth {} size {}x{}", src.depth(), src.cols, src.rows);
+  MOTIF_CHECK(src.depth() == CV_8U && !src.empty(),
+              "pil_resize_bicubic: expected a non-empty "
+              "8-bit image, got depth {} size {}x{}",
+              src.depth(),
+              src.cols,
+              src.rows);
   MOTIF_CHECK(width > 0 && height > 0, "pil_resize_bicubic: bad target size {}x{}", width, height);
   // Like Pillow: a pass runs only when its axis changes; same size is a copy.
   cv::Mat out = src;
-  if (width != src.cols) out = resample_horizontal(out, width);
-  if (height != src.rows) out = resample_vertical(out, height);
+  if (width != src.cols)
+    out = resample_horizontal(out, width);
+  if (height != src.rows)
+    out = resample_vertical(out, height);
   return out.data == src.data ? src.clone() : out;
 }
 

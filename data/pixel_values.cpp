@@ -7,8 +7,8 @@
 namespace motif::data {
 
 at::Tensor pixel_values(const cv::Mat& rgb_u8) {
-  MOTIF_CHECK(rgb_u8.type() == CV_8UC3, "pixel_values: expected CV_8UC3, got type {}",
-              rgb_u8.type());
+  MOTIF_CHECK(
+      rgb_u8.type() == CV_8UC3, "pixel_values: expected CV_8UC3, got type {}", rgb_u8.type());
   const int h = rgb_u8.rows;
   const int w = rgb_u8.cols;
   auto out = torch::empty({3, h, w}, torch::kFloat32);  // (3, H, W)
@@ -30,8 +30,8 @@ at::Tensor pixel_values(const cv::Mat& rgb_u8) {
 }
 
 at::Tensor mat_to_u8_tensor(const cv::Mat& rgb_u8) {
-  MOTIF_CHECK(rgb_u8.type() == CV_8UC3, "mat_to_u8_tensor: expected CV_8UC3, got type {}",
-              rgb_u8.type());
+  MOTIF_CHECK(
+      rgb_u8.type() == CV_8UC3, "mat_to_u8_tensor: expected CV_8UC3, got type {}", rgb_u8.type());
   const cv::Mat dense = rgb_u8.isContinuous() ? rgb_u8 : rgb_u8.clone();
   return torch::from_blob(dense.data, {dense.rows, dense.cols, 3}, torch::kUInt8).clone();
 }

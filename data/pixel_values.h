@@ -3,10 +3,10 @@
 // normalize computes (x - mean) / std in float32 with float32 mean and std (exact vs HF, diff 0).
 #pragma once
 
+#include <array>
+
 #include <ATen/core/Tensor.h>
 #include <opencv2/core.hpp>
-
-#include <array>
 
 namespace motif::data {
 

@@ -1,8 +1,8 @@
 #include "data/prompt.h"
 
-#include "common/error.h"
-
 #include <fmt/format.h>
+
+#include "common/error.h"
 
 namespace motif::data {
 namespace {
@@ -36,7 +36,8 @@ const std::string& system_prompt(SystemPrompt which) {
   return which == SystemPrompt::kCuriousUser ? user : human;
 }
 
-std::string question_text(QuestionTemplate which, const std::string& task,
+std::string question_text(QuestionTemplate which,
+                          const std::string& task,
                           const std::string& motion) {
   static const std::string motif =
       "The agent was asked to perform the following task: \"<TASK>\". To solve this task, the "
@@ -53,19 +54,29 @@ std::string question_text(QuestionTemplate which, const std::string& task,
 
 // SeparatorStyle.TWO: system + sep, then "ROLE: message" + (sep | sep2) per turn; a missing
 // message renders as "ROLE:" with nothing after it.
-std::string training_prompt(const std::string& system, const std::string& question,
+std::string training_prompt(const std::string& system,
+                            const std::string& question,
                             const std::string& answer) {
-  return fmt::format("{}{}{}: {}{}{}: {}{}", system, kSep, kRoleUser, user_turn(question), kSep,
-                     kRoleAssistant, answer, kSep2);
+  return fmt::format("{}{}{}: {}{}{}: {}{}",
+                     system,
+                     kSep,
+                     kRoleUser,
+                     user_turn(question),
+                     kSep,
+                     kRoleAssistant,
+                     answer,
+                     kSep2);
 }
 
 std::string inference_prompt(const std::string& system, const std::string& question) {
-  return fmt::format("{}{}{}: {}{}{}:", system, kSep, kRoleUser, user_turn(question), kSep,
-                     kRoleAssistant);
+  return fmt::format(
+      "{}{}{}: {}{}{}:", system, kSep, kRoleUser, user_turn(question), kSep, kRoleAssistant);
 }
 
-std::vector<int64_t> llava_v1_labels(const Tokenizer& tok, const std::string& prompt,
-                                     const std::vector<int64_t>& ids, int64_t image_token_id) {
+std::vector<int64_t> llava_v1_labels(const Tokenizer& tok,
+                                     const std::string& prompt,
+                                     const std::vector<int64_t>& ids,
+                                     int64_t image_token_id) {
   const std::string round_sep = fmt::format("{}{}: ", kSep, kRoleAssistant);  // " ASSISTANT: "
   std::vector<int64_t> labels = ids;
   // pad = unk: non-pad tokens are what the round lengths must add up to.
@@ -84,7 +95,8 @@ std::vector<int64_t> llava_v1_labels(const Tokenizer& tok, const std::string& pr
   size_t pos = 0;
   while (pos < prompt.size()) {  // rounds = conversation.split(sep2), stop at the first empty
     size_t end = prompt.find(kSep2, pos);
-    if (end == std::string::npos) end = prompt.size();
+    if (end == std::string::npos)
+      end = prompt.size();
     const std::string round = prompt.substr(pos, end - pos);
     pos = end + std::string(kSep2).size();
     const size_t split = round.find(round_sep);
@@ -100,18 +112,19 @@ std::vector<int64_t> llava_v1_labels(const Tokenizer& tok, const std::string& pr
     cur_len += round_len;
   }
   mask(cur_len, static_cast<int64_t>(labels.size()));
-  if (cur_len != total_len) mask(0, static_cast<int64_t>(labels.size()));  // LLaVA's mismatch rule
+  if (cur_len != total_len)
+    mask(0, static_cast<int64_t>(labels.size()));  // LLaVA's mismatch rule
   return labels;
 }
 
-PromptIds tokenize_prompt(const Tokenizer& tok, const std::string& prompt,
-                          int64_t image_token_id) {
+PromptIds tokenize_prompt(const Tokenizer& tok, const std::string& prompt, int64_t image_token_id) {
   PromptIds out;
   out.ids = tok.encode_with_image(prompt, image_token_id);
   out.labels = llava_v1_labels(tok, prompt, out.ids, image_token_id);
   const size_t n = out.ids.size();
   const bool training = prompt.size() >= 4 && prompt.compare(prompt.size() - 4, 4, kSep2) == 0;
-  if (!training) return out;
+  if (!training)
+    return out;
   // Supervised: exactly the last three, "▁" answer "</s>".
   const int64_t space = tok.piece_to_id("\xe2\x96\x81");
   size_t supervised = 0;
@@ -125,8 +138,13 @@ PromptIds tokenize_prompt(const Tokenizer& tok, const std::string& prompt,
     throw DataError(fmt::format(
         "prompt tokenization: expected the ids to end in \"▁\" ({}), answer, \"</s>\" ({}) with "
         "exactly those 3 supervised; got {} ids ending {} {} {} with {} supervised",
-        space, tok.eos_id(), n, n >= 3 ? out.ids[n - 3] : -1, n >= 2 ? out.ids[n - 2] : -1,
-        n >= 1 ? out.ids[n - 1] : -1, supervised));
+        space,
+        tok.eos_id(),
+        n,
+        n >= 3 ? out.ids[n - 3] : -1,
+        n >= 2 ? out.ids[n - 2] : -1,
+        n >= 1 ? out.ids[n - 1] : -1,
+        supervised));
   }
   out.answer_index = static_cast<int64_t>(n - 2);
   out.space_index = static_cast<int64_t>(n - 3);

@@ -29,11 +29,13 @@ enum class QuestionTemplate {
 const std::string& system_prompt(SystemPrompt which);
 
 // The question with <TASK> and <MOTION> filled in.
-std::string question_text(QuestionTemplate which, const std::string& task,
+std::string question_text(QuestionTemplate which,
+                          const std::string& task,
                           const std::string& motion);
 
 // Training string, answer included and closed by "</s>" (sep2).
-std::string training_prompt(const std::string& system, const std::string& question,
+std::string training_prompt(const std::string& system,
+                            const std::string& question,
                             const std::string& answer);
 // Generation prompt: the same text ending at "ASSISTANT:" (no space, no answer).
 std::string inference_prompt(const std::string& system, const std::string& question);
@@ -47,12 +49,15 @@ struct PromptIds {
 
 // Tokenizes a training or inference string. For a training string the labels keep exactly
 // "▁", the answer digit and "</s>" (spec 6.2); throws DataError when they do not.
-PromptIds tokenize_prompt(const Tokenizer& tok, const std::string& prompt,
+PromptIds tokenize_prompt(const Tokenizer& tok,
+                          const std::string& prompt,
                           int64_t image_token_id = kImageTokenIndex);
 
 // LLaVA preprocess_v1 label mask for one vicuna_v1 conversation (any number of rounds; pad = unk
 // is not counted). A length mismatch masks everything, as LLaVA does.
-std::vector<int64_t> llava_v1_labels(const Tokenizer& tok, const std::string& prompt,
-                                     const std::vector<int64_t>& ids, int64_t image_token_id);
+std::vector<int64_t> llava_v1_labels(const Tokenizer& tok,
+                                     const std::string& prompt,
+                                     const std::vector<int64_t>& ids,
+                                     int64_t image_token_id);
 
 }  // namespace motif::data

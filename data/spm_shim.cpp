@@ -1,12 +1,11 @@
 // SentencePiece behind a plain-C interface (data/spm_shim_api.h). Built as a MODULE library that
 // links only sentencepiece; opened with dlopen by data/tokenizer.cpp. Never link this into a torch
 // binary: the two protobuf copies crash at start-up (shared/notes/libtorch-debian.md section 7).
-#include <sentencepiece_processor.h>
-
 #include <algorithm>
 #include <cstring>
 #include <exception>
 #include <memory>
+#include <sentencepiece_processor.h>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -20,7 +19,8 @@ struct motif_spm {
 namespace {
 
 void write_error(const std::string& message, char* err, size_t err_cap) {
-  if (err == nullptr || err_cap == 0) return;
+  if (err == nullptr || err_cap == 0)
+    return;
   const size_t n = std::min(message.size(), err_cap - 1);
   std::memcpy(err, message.data(), n);
   err[n] = '\0';
@@ -30,8 +30,9 @@ void write_error(const std::string& message, char* err, size_t err_cap) {
 
 extern "C" {
 
-__attribute__((visibility("default"))) motif_spm* motif_spm_load(const char* path, char* err,
-                                                                  size_t err_cap) {
+__attribute__((visibility("default"))) motif_spm* motif_spm_load(const char* path,
+                                                                 char* err,
+                                                                 size_t err_cap) {
   try {
     auto handle = std::make_unique<motif_spm>();
     const auto status = handle->processor.Load(path);
@@ -46,12 +47,17 @@ __attribute__((visibility("default"))) motif_spm* motif_spm_load(const char* pat
   }
 }
 
-__attribute__((visibility("default"))) void motif_spm_free(motif_spm* handle) { delete handle; }
+__attribute__((visibility("default"))) void motif_spm_free(motif_spm* handle) {
+  delete handle;
+}
 
 __attribute__((visibility("default"))) int64_t motif_spm_encode(motif_spm* handle,
-                                                                const char* text, size_t len,
-                                                                int32_t* out, size_t cap,
-                                                                char* err, size_t err_cap) {
+                                                                const char* text,
+                                                                size_t len,
+                                                                int32_t* out,
+                                                                size_t cap,
+                                                                char* err,
+                                                                size_t err_cap) {
   try {
     std::vector<int> ids;
     const auto status = handle->processor.Encode(std::string(text, len), &ids);
@@ -68,9 +74,11 @@ __attribute__((visibility("default"))) int64_t motif_spm_encode(motif_spm* handl
 }
 
 __attribute__((visibility("default"))) int64_t motif_spm_id_to_piece(motif_spm* handle,
-                                                                     int32_t id, char* out,
+                                                                     int32_t id,
+                                                                     char* out,
                                                                      size_t cap) {
-  if (id < 0 || id >= handle->processor.GetPieceSize()) return -1;
+  if (id < 0 || id >= handle->processor.GetPieceSize())
+    return -1;
   const std::string& piece = handle->processor.IdToPiece(id);
   std::memcpy(out, piece.data(), std::min(piece.size(), cap));
   return static_cast<int64_t>(piece.size());

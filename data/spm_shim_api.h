@@ -20,8 +20,13 @@ typedef void (*motif_spm_free_fn)(motif_spm* handle);
 // Encodes text[0..len) with the model's normalizer and dummy prefix, no BOS/EOS. Writes up to
 // cap ids into out and returns how many the full encoding has (call again with a larger buffer if
 // that exceeds cap), or -1 on failure with the message in err.
-typedef int64_t (*motif_spm_encode_fn)(motif_spm* handle, const char* text, size_t len,
-                                       int32_t* out, size_t cap, char* err, size_t err_cap);
+typedef int64_t (*motif_spm_encode_fn)(motif_spm* handle,
+                                       const char* text,
+                                       size_t len,
+                                       int32_t* out,
+                                       size_t cap,
+                                       char* err,
+                                       size_t err_cap);
 
 // Writes the piece of `id` (not NUL-terminated) into out and returns its full byte length, or -1
 // when id is out of range.

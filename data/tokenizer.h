@@ -42,7 +42,8 @@ class Tokenizer {
 
   // HF slow LlamaTokenizer(legacy=True)(text).input_ids: the special tokens and `added` split out,
   // every other segment encoded by SentencePiece separately; BOS first when add_bos.
-  std::vector<int64_t> encode(const std::string& text, bool add_bos = true,
+  std::vector<int64_t> encode(const std::string& text,
+                              bool add_bos = true,
                               const std::vector<AddedToken>& added = {}) const;
 
   // LLaVA tokenizer_image_token: split on "<image>", encode each chunk with BOS, keep only the
@@ -53,13 +54,17 @@ class Tokenizer {
   // SentencePiece only: no special-token splitting, no BOS.
   std::vector<int64_t> encode_pieces_only(std::string_view text) const;
 
-  std::string id_to_piece(int64_t id) const;             // throws DataError when out of range
+  std::string id_to_piece(int64_t id) const;            // throws DataError when out of range
   int64_t piece_to_id(const std::string& piece) const;  // unk_id() when not in the vocabulary
 
   int64_t bos_id() const { return bos_id_; }
+
   int64_t eos_id() const { return eos_id_; }
+
   int64_t unk_id() const { return unk_id_; }
+
   int64_t vocab_size() const { return vocab_size_; }
+
   const std::string& path() const { return path_; }
 
  private:
