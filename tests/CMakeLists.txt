@@ -10,3 +10,7 @@ add_dependencies(motif_test_support motif)
 motif_test(model_tests
   SRCS model/safetensors_test.cpp
   DEPS motif_model)
+
+motif_test(data_tests
+  SRCS data/tokenizer_test.cpp data/prompt_test.cpp data/image_preprocess_test.cpp data/cli_data_test.cpp
+  DEPS motif_data motif_model nlohmann_json::nlohmann_json)
