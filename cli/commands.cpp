@@ -21,6 +21,8 @@ void register_all(CLI::App& app) {
   add(app, register_inspect);
   add(app, register_forward);
   add(app, register_convert);
+  add(app, register_tokenize);
+  add(app, register_preprocess);
 }
 
 void run_selected(CLI::App& app) {

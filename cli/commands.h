@@ -17,5 +17,7 @@ void run_selected(CLI::App& app);
 Action register_inspect(CLI::App& app);
 Action register_forward(CLI::App& app);
 Action register_convert(CLI::App& app);
+Action register_tokenize(CLI::App& app);
+Action register_preprocess(CLI::App& app);
 
 }  // namespace motif::cli
