@@ -1,4 +1,6 @@
+set(MOTIF_DATASET_CLI_SRCS cmd_synth.cpp cmd_build_shards.cpp cmd_shards.cpp cmd_render.cpp)
 add_executable(motif
-  main.cpp commands.cpp cmd_inspect.cpp)
-target_link_libraries(motif PRIVATE motif_model CLI11::CLI11 motif_warnings)
+  main.cpp commands.cpp cmd_inspect.cpp ${MOTIF_DATASET_CLI_SRCS})
+target_link_libraries(motif PRIVATE motif_model motif_dataset CLI11::CLI11 motif_warnings)
 motif_use_pch(motif)
+set_source_files_properties(${MOTIF_DATASET_CLI_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

@@ -19,6 +19,10 @@ void add(CLI::App& app, Action (*reg)(CLI::App&)) {
 
 void register_all(CLI::App& app) {
   add(app, register_inspect);
+  add(app, register_synth);
+  add(app, register_build_shards);
+  add(app, register_shards);
+  add(app, register_render);
 }
 
 void run_selected(CLI::App& app) {

@@ -15,5 +15,9 @@ void run_selected(CLI::App& app);
 
 // One per command file; add new ones to commands.cpp.
 Action register_inspect(CLI::App& app);
+Action register_synth(CLI::App& app);
+Action register_build_shards(CLI::App& app);
+Action register_shards(CLI::App& app);
+Action register_render(CLI::App& app);
 
 }  // namespace motif::cli

@@ -10,3 +10,11 @@ add_dependencies(motif_test_support motif)
 motif_test(model_tests
   SRCS model/safetensors_test.cpp
   DEPS motif_model)
+
+set(MOTIF_DATASET_TEST_SRCS
+  data/representation_test.cpp
+  data/negatives_test.cpp)
+motif_test(dataset_tests
+  SRCS ${MOTIF_DATASET_TEST_SRCS}
+  DEPS motif_dataset)
+set_source_files_properties(${MOTIF_DATASET_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

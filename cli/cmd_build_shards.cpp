@@ -1,0 +1,47 @@
+// motif build-shards --manifest FILE [--manifest FILE ...] --root DIR --out DIR
+//                    --representation traj|raw|flow|storyboard-2|storyboard-4|storyboard-9
+//                    [--negatives 10] [--image-size 336]
+#include <memory>
+
+#include "cli/commands.h"
+#include "data/build_shards.h"
+
+namespace motif::cli {
+
+Action register_build_shards(CLI::App& app) {
+  auto* cmd = app.add_subcommand("build-shards", "render representations and write HDF5 shards");
+  auto o = std::make_shared<data::BuildShardsOptions>();
+  auto agent = std::make_shared<std::string>();
+  auto category = std::make_shared<std::string>();
+  cmd->add_option("--manifest", o->manifests,
+                  "manifest (JSON/JSONL) or MotIF-1K *_motion_data_info.json; repeatable")
+      ->required();
+  cmd->add_option("--root", o->root, "folder the manifest paths are relative to")->required();
+  cmd->add_option("--out", o->out, "output shard folder")->required();
+  cmd->add_option("--representation", o->representation,
+                  "traj|raw|flow|storyboard-2|storyboard-4|storyboard-9")
+      ->capture_default_str();
+  cmd->add_option("--negatives", o->negatives, "negatives per demo")->capture_default_str();
+  cmd->add_option("--image-size", o->image_size, "stored image side")->capture_default_str();
+  cmd->add_option("--demos-per-shard", o->demos_per_shard, "demos per shard file")
+      ->capture_default_str();
+  cmd->add_option("--negative-pool", o->negative_pool,
+                  "split: negatives from the demo's own split; all: from every split")
+      ->capture_default_str();
+  cmd->add_option("--max-video-frames", o->max_video_frames,
+                  "storyboard/flow read at most this many evenly spaced frames")
+      ->capture_default_str();
+  cmd->add_flag("--strict", o->strict, "fail on an unreadable demo instead of skipping it");
+  cmd->add_option("--agent", *agent, "MotIF-1K files: human|robot (default: from the file name)");
+  cmd->add_option("--category", *category,
+                  "MotIF-1K files: task category (default: from the task instruction)");
+  cmd->add_option("--split", o->defaults.split, "split for entries that have none")
+      ->capture_default_str();
+  return [o, agent, category] {
+    if (!agent->empty()) o->defaults.agent = *agent;
+    if (!category->empty()) o->defaults.category = *category;
+    data::build_shards(*o);
+  };
+}
+
+}  // namespace motif::cli

@@ -1,0 +1,186 @@
+#include "data/build_shards.h"
+
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <map>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "common/log.h"
+#include "data/negatives.h"
+#include "data/representation.h"
+#include "data/shard_writer.h"
+
+namespace motif::data {
+namespace fs = std::filesystem;
+
+std::vector<std::string> list_shards(const std::string& dir) {
+  if (!fs::is_directory(dir)) throw DataError(fmt::format("{}: shard folder missing", dir));
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.is_regular_file() && e.path().extension() == ".h5") out.push_back(e.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  if (out.empty()) throw DataError(fmt::format("{}: no *.h5 shards in this folder", dir));
+  return out;
+}
+
+namespace {
+
+void validate(const BuildShardsOptions& o) {
+  if (o.manifests.empty()) throw ConfigError("build-shards: at least one --manifest is required");
+  if (o.root.empty() || !fs::is_directory(o.root)) {
+    throw ConfigError(fmt::format("build-shards: --root '{}' is not a folder", o.root));
+  }
+  if (o.out.empty()) throw ConfigError("build-shards: --out is required");
+  if (o.negatives < 0) throw ConfigError(fmt::format("build-shards: --negatives {} < 0", o.negatives));
+  if (o.image_size < 16 || o.image_size > 4096) {
+    throw ConfigError(fmt::format("build-shards: --image-size {} outside [16, 4096]", o.image_size));
+  }
+  if (o.demos_per_shard < 1) throw ConfigError("build-shards: --demos-per-shard must be >= 1");
+  if (o.negative_pool != "split" && o.negative_pool != "all") {
+    throw ConfigError(fmt::format("build-shards: --negative-pool: expected split|all, got {}",
+                                  o.negative_pool));
+  }
+  const fs::path out(o.out);
+  if (fs::exists(out) && !fs::is_empty(out) && !fs::exists(out / "index.json")) {
+    throw ConfigError(fmt::format("build-shards: {} exists and holds no index.json; refusing to "
+                                  "replace it", o.out));
+  }
+}
+
+std::vector<PairInfo> make_pairs(const Demo& d, const NegativePool& pool, int n, int* short_count) {
+  std::vector<PairInfo> pairs;
+  auto base = [&](const std::string& motion, int label, float sim) {
+    PairInfo p;
+    p.task = d.task;
+    p.motion = motion;
+    p.category = d.category;
+    p.agent = d.agent;
+    p.demo_id = d.id;
+    p.split = d.split;
+    p.label = label;
+    p.similarity = sim;
+    return p;
+  };
+  pairs.push_back(base(d.motion, 1, 1.f));
+  const auto negs = pool.choose(d.motion, n);
+  if (static_cast<int>(negs.size()) < n) ++*short_count;
+  for (const auto& neg : negs) pairs.push_back(base(neg.motion, 0, neg.similarity));
+  return pairs;
+}
+
+}  // namespace
+
+BuildShardsSummary build_shards(const BuildShardsOptions& o) {
+  validate(o);
+  const auto rep = Representation::parse(o.representation);
+  std::vector<Demo> demos;
+  for (const auto& m : o.manifests) {
+    auto part = load_any_manifest(m, o.root, o.defaults);
+    log_info("{}: {} demos", m, part.size());
+    demos.insert(demos.end(), part.begin(), part.end());
+  }
+  check_unique_ids(demos);
+  // Split-homogeneous shards, demos in manifest order within a split.
+  std::stable_sort(demos.begin(), demos.end(),
+                   [](const Demo& a, const Demo& b) { return a.split < b.split; });
+  std::map<std::string, std::vector<std::string>> pool_text;
+  for (const auto& d : demos) pool_text[o.negative_pool == "all" ? "" : d.split].push_back(d.motion);
+  std::map<std::string, NegativePool> pools;
+  for (const auto& [key, texts] : pool_text) pools.emplace(key, NegativePool(texts));
+
+  const fs::path out = fs::absolute(o.out).lexically_normal();
+  const std::string tmp = fmt::format("{}.tmp.{}", out.string(), ::getpid());
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  RenderOptions ro;
+  ro.image_size = o.image_size;
+  ro.max_video_frames = o.max_video_frames;
+  ShardHeader header;
+  header.representation = rep.name();
+  header.image_size = o.image_size;
+  header.negatives = o.negatives;
+  header.created_by = "motif build-shards";
+  BuildShardsSummary s;
+  nlohmann::json shards = nlohmann::json::array(), skipped = nlohmann::json::array();
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last_report = t0;
+  int short_count = 0;
+  try {
+    std::unique_ptr<ShardWriter> w;
+    std::string w_split, w_name;
+    std::map<std::string, int> next_index;
+    auto close = [&] {
+      if (!w) return;
+      shards.push_back({{"file", w_name}, {"split", w_split}, {"images", w->num_images()},
+                        {"pairs", w->num_pairs()}});
+      s.pairs += w->num_pairs();
+      w->finish();
+      w.reset();
+      ++s.shards;
+    };
+    for (size_t i = 0; i < demos.size(); ++i) {
+      const Demo& d = demos[i];
+      cv::Mat img;
+      try {
+        img = render_representation(d, rep, ro);
+      } catch (const DataError& e) {
+        if (o.strict) throw;
+        log_warn("demo {}: skipped: {}", d.id, e.what());
+        skipped.push_back({{"id", d.id}, {"reason", e.what()}});
+        ++s.skipped;
+        continue;
+      }
+      if (w && (w_split != d.split || w->num_images() >= o.demos_per_shard)) close();
+      if (!w) {
+        w_split = d.split;
+        w_name = fmt::format("{}-{:05d}.h5", d.split, next_index[d.split]++);
+        w = std::make_unique<ShardWriter>((fs::path(tmp) / w_name).string(), header);
+      }
+      const auto& pool = pools.at(o.negative_pool == "all" ? "" : d.split);
+      w->add_group(img, d.id, d.split, make_pairs(d, pool, o.negatives, &short_count));
+      ++s.demos;
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last_report > std::chrono::seconds(2)) {
+        const double sec = std::chrono::duration<double>(now - t0).count();
+        log_info("build-shards: {}/{} demos ({:.1f} demos/s)", i + 1, demos.size(),
+                 static_cast<double>(i + 1) / sec);
+        last_report = now;
+      }
+    }
+    close();
+    if (s.demos == 0) throw DataError("build-shards: no demo could be rendered; nothing written");
+    if (short_count > 0) {
+      log_warn("build-shards: {} demos got fewer than {} negatives (too few distinct motion "
+               "descriptions in their pool)", short_count, o.negatives);
+    }
+    nlohmann::json index = {{"schema_version", kShardSchemaVersion},
+                            {"representation", rep.name()},
+                            {"image_size", o.image_size},
+                            {"negatives", o.negatives},
+                            {"negative_pool", o.negative_pool},
+                            {"text_similarity", header.text_similarity},
+                            {"created_by", header.created_by},
+                            {"manifests", o.manifests},
+                            {"shards", shards},
+                            {"skipped", skipped}};
+    write_text_atomically((fs::path(tmp) / "index.json").string(), index.dump(2) + "\n");
+    replace_directory(tmp, out.string());
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove_all(tmp, ignored);
+    throw;
+  }
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  log_info("build-shards: {} demos ({} skipped), {} pairs, {} shards in {:.1f} s ({:.1f} demos/s) -> {}",
+           s.demos, s.skipped, s.pairs, s.shards, s.seconds, s.demos / std::max(s.seconds, 1e-9),
+           out.string());
+  return s;
+}
+
+}  // namespace motif::data

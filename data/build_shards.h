@@ -1,0 +1,41 @@
+// `motif build-shards`: manifests -> representation images -> pairs -> HDF5 shards.
+//
+// Output folder (built in a temporary sibling and swapped in; an existing folder is replaced
+// only when it holds an index.json from an earlier run):
+//   <split>-NNNNN.h5   shards of at most demos_per_shard demos each, one split per shard
+//   index.json         schema version, representation, options, shards with counts, skipped demos
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "data/manifest.h"
+
+namespace motif::data {
+
+struct BuildShardsOptions {
+  std::vector<std::string> manifests;
+  std::string root;
+  std::string out;
+  std::string representation = "traj";
+  int negatives = 10;
+  int image_size = 336;
+  int demos_per_shard = 256;
+  std::string negative_pool = "split";  // "split": negatives from the demo's split; "all"
+  bool strict = false;                  // unreadable demos are errors instead of skipped
+  int max_video_frames = 64;
+  ManifestDefaults defaults;            // for MotIF-1K files
+};
+
+struct BuildShardsSummary {
+  int demos = 0, skipped = 0, shards = 0;
+  int64_t pairs = 0;
+  double seconds = 0.0;
+};
+
+BuildShardsSummary build_shards(const BuildShardsOptions& options);
+
+// Sorted *.h5 files of a shard folder; DataError when the folder is missing or has none.
+std::vector<std::string> list_shards(const std::string& dir);
+
+}  // namespace motif::data

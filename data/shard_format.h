@@ -1,0 +1,78 @@
+// HDF5 shard schema, version 1 (documented for users in data/SHARDS.md). One shard holds a few
+// hundred demos: each rendered image once, and the demo's pairs (1 positive + N negatives)
+// referencing it. All strings are variable-length UTF-8; all datasets chunked + deflate.
+//
+//   /                         attrs schema_version (int32), representation, created_by,
+//                             text_similarity (strings), image_size, negatives (int32),
+//                             num_images, num_pairs (int64)
+//   /images                   uint8 [N, S, S, 3] RGB, chunk [1, S, S, 3]
+//   /image_meta/demo_id       str [N]
+//   /image_meta/split         str [N]
+//   /image_meta/pair_offsets  int64 [N + 1]: pairs of image i are [off[i], off[i+1])
+//   /pairs/image_index        int64 [P]
+//   /pairs/label              uint8 [P] (1 = the demo's own motion, 0 = negative)
+//   /pairs/similarity         float32 [P] (text similarity to the demo's own motion; 1 for it)
+//   /pairs/{task,motion,category,agent,demo_id,split}  str [P]
+//   /features                 group, reserved for cached vision-tower features per image
+//                             (attr status = "empty" until a later issue fills it)
+#pragma once
+
+#include <H5Cpp.h>
+
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace motif::data {
+
+constexpr int kShardSchemaVersion = 1;
+
+// Per-shard constants, stored as root attributes.
+struct ShardHeader {
+  int schema_version = kShardSchemaVersion;
+  std::string representation;  // e.g. "traj"
+  int image_size = 336;
+  int negatives = 10;
+  std::string text_similarity = "tfidf-cosine";
+  std::string created_by;
+};
+
+// The metadata of one pair (the image lives in the group / pair item that holds it).
+struct PairInfo {
+  std::string task, motion, category, agent, demo_id, split;
+  int label = 0;
+  float similarity = 0.f;
+};
+
+// Paths of the pair datasets, in the order they are written.
+extern const char* const kPairStringFields[6];  // task, motion, category, agent, demo_id, split
+
+namespace h5 {
+
+// Serialises every HDF5 call made by motif::data (the C++ API is not thread-safe).
+std::recursive_mutex& mutex();
+
+// Turns off HDF5's automatic error printing (our errors carry the detail instead).
+void quiet();
+
+void write_strings(H5::Group& parent, const std::string& name, const std::vector<std::string>& v);
+void write_int64(H5::Group& parent, const std::string& name, const std::vector<int64_t>& v);
+void write_uint8(H5::Group& parent, const std::string& name, const std::vector<uint8_t>& v);
+void write_float(H5::Group& parent, const std::string& name, const std::vector<float>& v);
+void write_attr(H5::H5Object& obj, const std::string& name, const std::string& value);
+void write_attr(H5::H5Object& obj, const std::string& name, int64_t value);
+
+// Range reads of 1-D datasets; H5::Exception propagates (callers add the file and dataset).
+std::vector<std::string> read_strings(const H5::DataSet& ds, hsize_t begin, hsize_t count);
+std::vector<int64_t> read_int64(const H5::DataSet& ds, hsize_t begin, hsize_t count);
+std::vector<uint8_t> read_uint8(const H5::DataSet& ds, hsize_t begin, hsize_t count);
+std::vector<float> read_float(const H5::DataSet& ds, hsize_t begin, hsize_t count);
+std::string read_string_attr(const H5::H5Object& obj, const std::string& name);
+int64_t read_int_attr(const H5::H5Object& obj, const std::string& name);
+
+// Length of a 1-D dataset (throws a DataError naming `what` when it is not 1-D).
+hsize_t length_1d(const H5::DataSet& ds, const std::string& what);
+
+}  // namespace h5
+}  // namespace motif::data
