@@ -14,7 +14,8 @@ motif_test(model_tests
 set(MOTIF_DATASET_TEST_SRCS
   data/representation_test.cpp
   data/negatives_test.cpp
-  data/shards_test.cpp)
+  data/shards_test.cpp
+  data/manifest_test.cpp)
 motif_test(dataset_tests
   SRCS ${MOTIF_DATASET_TEST_SRCS}
   DEPS motif_dataset)
