@@ -1,5 +1,9 @@
+# Commands that touch no tensors compile without the torch precompiled header.
+set(MOTIF_DATASET_CLI_SRCS cmd_synth.cpp cmd_build_shards.cpp cmd_shards.cpp cmd_render.cpp)
 add_executable(motif
   main.cpp commands.cpp model_options.cpp forward_runner.cpp
-  cmd_inspect.cpp cmd_forward.cpp cmd_convert.cpp cmd_tokenize.cpp cmd_preprocess.cpp)
-target_link_libraries(motif PRIVATE motif_model motif_data CLI11::CLI11 motif_warnings)
+  cmd_inspect.cpp cmd_forward.cpp cmd_convert.cpp cmd_tokenize.cpp cmd_preprocess.cpp
+  ${MOTIF_DATASET_CLI_SRCS})
+target_link_libraries(motif PRIVATE motif_model motif_data motif_dataset CLI11::CLI11 motif_warnings)
 motif_use_pch(motif)
+set_source_files_properties(${MOTIF_DATASET_CLI_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

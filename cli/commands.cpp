@@ -23,6 +23,10 @@ void register_all(CLI::App& app) {
   add(app, register_convert);
   add(app, register_tokenize);
   add(app, register_preprocess);
+  add(app, register_synth);
+  add(app, register_build_shards);
+  add(app, register_shards);
+  add(app, register_render);
 }
 
 void run_selected(CLI::App& app) {

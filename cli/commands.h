@@ -19,5 +19,9 @@ Action register_forward(CLI::App& app);
 Action register_convert(CLI::App& app);
 Action register_tokenize(CLI::App& app);
 Action register_preprocess(CLI::App& app);
+Action register_synth(CLI::App& app);
+Action register_build_shards(CLI::App& app);
+Action register_shards(CLI::App& app);
+Action register_render(CLI::App& app);
 
 }  // namespace motif::cli

@@ -20,3 +20,4 @@ target_link_libraries(motif_data PUBLIC ${CMAKE_DL_LIBS})
 add_dependencies(motif_data motif_spm_shim)
 # No torch in these TUs: skip the 560 MB precompiled header.
 set_source_files_properties(tokenizer.cpp prompt.cpp pil_resample.cpp image_preprocess.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+include(${CMAKE_CURRENT_SOURCE_DIR}/dataset.cmake)

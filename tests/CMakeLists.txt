@@ -15,3 +15,12 @@ motif_test(model_tests
 motif_test(data_tests
   SRCS data/tokenizer_test.cpp data/prompt_test.cpp data/image_preprocess_test.cpp data/cli_data_test.cpp
   DEPS motif_data motif_model nlohmann_json::nlohmann_json)
+set(MOTIF_DATASET_TEST_SRCS
+  data/representation_test.cpp
+  data/negatives_test.cpp
+  data/shards_test.cpp
+  data/manifest_test.cpp)
+motif_test(dataset_tests
+  SRCS ${MOTIF_DATASET_TEST_SRCS}
+  DEPS motif_dataset)
+set_source_files_properties(${MOTIF_DATASET_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
