@@ -201,6 +201,12 @@ std::vector<PrPoint> precision_recall_curve(const std::vector<EvalRecord>& recor
 
 std::optional<double> average_precision(const std::vector<PrPoint>& curve) {
   if (curve.empty()) return std::nullopt;
+  for (size_t i = 1; i < curve.size(); ++i) {
+    MOTIF_CHECK(curve[i - 1].threshold < curve[i].threshold,
+                "average precision: curve point {} (threshold {}) is not above point {} ({}); "
+                "pass precision_recall_curve() output",
+                i, curve[i].threshold, i - 1, curve[i - 1].threshold);
+  }
   double ap = 0.0;
   double previous_recall = 0.0;
   for (auto it = curve.rbegin(); it != curve.rend(); ++it) {  // decreasing threshold

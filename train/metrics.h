@@ -132,7 +132,7 @@ std::vector<PrPoint> precision_recall_curve(const std::vector<EvalRecord>& recor
 
 // Step-wise average precision (scikit-learn's definition, no interpolation):
 // AP = sum_k (R_k - R_{k-1}) * P_k over thresholds in decreasing order, R_0 = 0.
-// Empty for an empty curve.
+// Empty for an empty curve; throws unless thresholds ascend (precision_recall_curve's order).
 std::optional<double> average_precision(const std::vector<PrPoint>& curve);
 
 }  // namespace motif::train
