@@ -61,6 +61,17 @@ void segment(cv::Mat& img, const Frame& f, cv::Point2d a, cv::Point2d b, const c
   cv::line(img, pa, pb, color, thickness, cv::LINE_AA, kShift);
 }
 
+// Axis-aligned 1 px line on pixel centres, clipped: crisp without anti-aliasing (error bars).
+void crisp_segment(cv::Mat& img, const Frame& f, cv::Point2d a, cv::Point2d b,
+                   const cv::Scalar& color) {
+  cv::Point pa(static_cast<int>(std::lround(a.x)), static_cast<int>(std::lround(a.y)));
+  cv::Point pb(static_cast<int>(std::lround(b.x)), static_cast<int>(std::lround(b.y)));
+  if (!cv::clipLine(cv::Rect(f.area.x, f.area.y, f.area.width + 1, f.area.height + 1), pa, pb)) {
+    return;
+  }
+  cv::line(img, pa, pb, color, 1, cv::LINE_8);
+}
+
 // Polyline in pixel space, dashed by walking a 12 px on / 7 px off pattern along it.
 void polyline(cv::Mat& img, const Frame& f, const std::vector<cv::Point2d>& pts,
               const cv::Scalar& color, int thickness, LineStyle style) {
@@ -238,11 +249,13 @@ void draw_series(cv::Mat& img, const Frame& f, const Series& s) {
   polyline(img, f, pts, color, s.thickness, s.line);
   for (size_t i = 0; i < s.y_err.size(); ++i) {
     if (s.y_err[i] == 0.0) continue;
+    // Vertical bar with caps, on pixel centres: a 1 px anti-aliased line would smear over two
+    // columns at half intensity.
     const cv::Point2d top = f.to_px(s.x[i], s.y[i] + s.y_err[i]);
     const cv::Point2d low = f.to_px(s.x[i], s.y[i] - s.y_err[i]);
-    segment(img, f, top, low, color, 1);
-    segment(img, f, top - cv::Point2d(5, 0), top + cv::Point2d(5, 0), color, 1);
-    segment(img, f, low - cv::Point2d(5, 0), low + cv::Point2d(5, 0), color, 1);
+    crisp_segment(img, f, top, low, color);
+    crisp_segment(img, f, top - cv::Point2d(5, 0), top + cv::Point2d(5, 0), color);
+    crisp_segment(img, f, low - cv::Point2d(5, 0), low + cv::Point2d(5, 0), color);
   }
   const cv::Rect2d inside(f.area.x - 0.5, f.area.y - 0.5, f.area.width + 1.0, f.area.height + 1.0);
   for (const auto& p : pts) {
