@@ -10,3 +10,12 @@ add_dependencies(motif_test_support motif)
 motif_test(model_tests
   SRCS model/safetensors_test.cpp
   DEPS motif_model)
+
+set(MOTIF_METRICS_TEST_SRCS
+  train/metrics_test.cpp
+  train/report_test.cpp
+  train/plot_test.cpp)
+set_source_files_properties(${MOTIF_METRICS_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_test(metrics_tests
+  SRCS ${MOTIF_METRICS_TEST_SRCS}
+  DEPS motif_train_metrics)
