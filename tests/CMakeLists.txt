@@ -24,3 +24,11 @@ motif_test(dataset_tests
   SRCS ${MOTIF_DATASET_TEST_SRCS}
   DEPS motif_dataset)
 set_source_files_properties(${MOTIF_DATASET_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+set(MOTIF_METRICS_TEST_SRCS
+  train/metrics_test.cpp
+  train/report_test.cpp
+  train/plot_test.cpp)
+set_source_files_properties(${MOTIF_METRICS_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_test(metrics_tests
+  SRCS ${MOTIF_METRICS_TEST_SRCS}
+  DEPS motif_train_metrics)
