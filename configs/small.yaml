@@ -1,8 +1,11 @@
-# A small LLaVA-1.5 for quick experiments (16 image tokens).
-name: small
-image_token_index: 512
-pad_token_id: 513
-vision: {hidden_size: 64, num_hidden_layers: 3, num_attention_heads: 4, intermediate_size: 256,
-         image_size: 56, patch_size: 14}
-text: {hidden_size: 128, num_hidden_layers: 3, num_attention_heads: 4, intermediate_size: 256,
-       vocab_size: 576, rms_norm_eps: 1.0e-5}
+# Minutes on 2 cores: the `small` architecture (16 image tokens), LoRA r 16 + projector.
+model: {preset: small, init_seed: 1}
+tokenizer: tests/fixtures/hf-tiny/tokenizer/tokenizer.model
+lora: {r: 16, alpha: 32, dropout: 0.05}
+optim: {lr: 1.0e-3, projector_lr: 1.0e-3, weight_decay: 0.0, max_grad_norm: 1.0}
+schedule: {name: cosine, warmup_ratio: 0.03}
+data: {shards: out/synth-shards, train_split: train, val_split: val}
+train: {batch_size: 16, grad_accum: 1, epochs: 3, seed: 0, loss: answer, log_every: 10}
+eval: {every_steps: 0, split: val, metric: f1}
+checkpoint: {every_steps: 100, keep_last: 2}
+output: {dir: runs/small}

@@ -1,11 +1,12 @@
-# The hf-tiny fixture model (tests/fixtures/hf-tiny/config.json), as a preset.
-# Vocab 576 = 512 SentencePiece pieces + <image>=512 + <pad>=513, padded to a multiple of 64.
-name: tiny
-image_token_index: 512
-pad_token_id: 513
-vision_feature_layer: -2
-vision_feature_select_strategy: default
-vision: {hidden_size: 32, num_hidden_layers: 2, num_attention_heads: 4, intermediate_size: 128,
-         image_size: 28, patch_size: 14}
-text: {hidden_size: 64, num_hidden_layers: 2, num_attention_heads: 4, num_key_value_heads: 4,
-       intermediate_size: 128, vocab_size: 576, rms_norm_eps: 1.0e-5}
+# Seconds on 2 cores: the hf-tiny architecture, randomly initialised, a few steps of LoRA +
+# projector on shards from `motif synth`. Used by the tests (with --set overrides).
+model: {preset: tiny, init_seed: 1}
+tokenizer: tests/fixtures/hf-tiny/tokenizer/tokenizer.model
+lora: {r: 8, alpha: 16, dropout: 0.05}
+optim: {lr: 1.0e-3, projector_lr: 1.0e-3, weight_decay: 0.0, max_grad_norm: 1.0}
+schedule: {name: cosine, warmup_ratio: 0.03}
+data: {shards: out/synth-shards, train_split: train, val_split: val}
+train: {batch_size: 8, grad_accum: 1, epochs: 1, max_steps: 30, seed: 0, loss: answer, log_every: 5}
+eval: {every_steps: 0, split: val, metric: f1, batch_size: 32}
+checkpoint: {every_steps: 10, keep_last: 2}
+output: {dir: runs/tiny}

@@ -4,10 +4,10 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
-#include <set>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/yaml_reader.h"
 #include "motif/build_paths.h"
 
 namespace motif::model {
@@ -128,62 +128,6 @@ LlavaConfig load_hf_config(const std::string& path) {
   return c;
 }
 
-namespace {
-
-std::string mark(const YAML::Node& n, const std::string& where) {
-  const auto m = n.Mark();
-  if (m.line < 0) return where;
-  return fmt::format("{}:{}:{}", where, m.line + 1, m.column + 1);
-}
-
-class YamlReader {
- public:
-  YamlReader(const YAML::Node& node, std::string where, std::string prefix)
-      : node_(node), where_(std::move(where)), prefix_(std::move(prefix)) {
-    if (!node_.IsMap()) {
-      throw ConfigError(fmt::format("{}: {}: expected a mapping", mark(node_, where_), prefix_));
-    }
-  }
-  template <typename T>
-  void get(const char* key, T& out) {
-    seen_.insert(key);
-    const YAML::Node v = node_[key];
-    if (!v) return;
-    try {
-      out = v.as<T>();
-    } catch (const YAML::Exception&) {
-      throw ConfigError(fmt::format("{}: {}{}: expected {}, got \"{}\"", mark(v, where_), prefix_, key,
-                                    type_name<T>(), v.IsScalar() ? v.Scalar() : "<non-scalar>"));
-    }
-  }
-  YAML::Node child(const char* key) {
-    seen_.insert(key);
-    return node_[key];
-  }
-  void reject_unknown() const {
-    for (const auto& kv : node_) {
-      const auto key = kv.first.as<std::string>();
-      if (!seen_.count(key)) {
-        throw ConfigError(fmt::format("{}: {}{}: unknown key", mark(kv.first, where_), prefix_, key));
-      }
-    }
-  }
-
- private:
-  template <typename T>
-  static const char* type_name() {
-    if constexpr (std::is_same_v<T, std::string>) return "a string";
-    if constexpr (std::is_floating_point_v<T>) return "a number";
-    return "an integer";
-  }
-  const YAML::Node& node_;
-  std::string where_;
-  std::string prefix_;
-  std::set<std::string> seen_;
-};
-
-}  // namespace
-
 LlavaConfig llava_config_from_yaml(const YAML::Node& node, const std::string& where) {
   LlavaConfig c;
   YamlReader top(node, where, "model.");
@@ -236,9 +180,15 @@ LlavaConfig load_yaml_config(const std::string& path) {
   } catch (const YAML::Exception& e) {
     throw ConfigError(fmt::format("{}:{}:{}: {}", path, e.mark.line + 1, e.mark.column + 1, e.msg));
   }
-  // A full run config has the model under `model:`; a preset file may be just the model block.
-  const YAML::Node model = root["model"] ? root["model"] : root;
-  return llava_config_from_yaml(model, path);
+  // A run config (configs/tiny.yaml) names its model under `model:` by preset or config file;
+  // a preset file (configs/models/tiny.yaml) is the architecture itself.
+  if (root.IsMap() && root["model"] && root["model"].IsMap()) {
+    const YAML::Node m = root["model"];
+    if (m["config"] && !m["config"].as<std::string>().empty()) return load_config(m["config"].as<std::string>());
+    if (m["preset"] && !m["preset"].as<std::string>().empty()) return load_config(m["preset"].as<std::string>());
+    return llava_config_from_yaml(m, path);
+  }
+  return llava_config_from_yaml(root, path);
 }
 
 LlavaConfig load_config(const std::string& path_or_preset) {
@@ -247,9 +197,11 @@ LlavaConfig load_config(const std::string& path_or_preset) {
   if (ext == ".json") return load_hf_config(path_or_preset);
   if (ext == ".yaml" || ext == ".yml") return load_yaml_config(path_or_preset);
   if (fs::is_directory(p) && fs::exists(p / "config.json")) return load_hf_config((p / "config.json").string());
+  // Presets: configs/models/<name>.yaml, then configs/<name>.yaml (llava-1.5-7b lives there).
   for (const auto& base : {fs::path(MOTIF_SOURCE_DIR) / "configs", fs::path("configs")}) {
-    const auto candidate = base / (path_or_preset + ".yaml");
-    if (fs::exists(candidate)) return load_yaml_config(candidate.string());
+    for (const auto& candidate : {base / "models" / (path_or_preset + ".yaml"), base / (path_or_preset + ".yaml")}) {
+      if (fs::exists(candidate)) return load_yaml_config(candidate.string());
+    }
   }
   throw ConfigError(fmt::format("\"{}\": not a config.json, a YAML file or a preset in configs/ "
                                 "(tiny, small, llava-1.5-7b)",

@@ -64,7 +64,7 @@ struct LlavaConfig {
 
 // From an HF config.json file (LlavaConfig with vision_config / text_config).
 LlavaConfig load_hf_config(const std::string& path);
-// From a YAML file (our preset format; see configs/tiny.yaml). `where` prefixes errors.
+// From a YAML file (our preset format; see configs/models/tiny.yaml). `where` prefixes errors.
 LlavaConfig load_yaml_config(const std::string& path);
 LlavaConfig llava_config_from_yaml(const YAML::Node& node, const std::string& where);
 // Dispatches on extension: .json → HF, .yaml/.yml → YAML; a bare preset name resolves to

@@ -2,6 +2,8 @@
 
 #include <torch/torch.h>
 
+#include <optional>
+
 #include "common/error.h"
 
 namespace motif::model {
@@ -59,7 +61,10 @@ LlavaOutput LlavaImpl::forward(const LlavaInputs& in, const ForwardOptions& opts
                 "vision_features");
     out.vision_features = in.vision_features;
   } else if (in.pixel_values.defined()) {
-    at::NoGradGuard frozen_tower;  // the tower never trains (spec §1.3)
+    // The tower is frozen in LLaVA/MotIF (spec §1.3): no graph unless a caller unfroze it.
+    const bool frozen = !vision_model->class_embedding.requires_grad();
+    std::optional<at::NoGradGuard> no_grad;
+    if (frozen) no_grad.emplace();
     out.vision_features = vision_features(in.pixel_values, opts.taps);
   }
   if (out.vision_features.defined()) {

@@ -1,0 +1,8 @@
+# A small LLaVA-1.5 for quick experiments (16 image tokens).
+name: small
+image_token_index: 512
+pad_token_id: 513
+vision: {hidden_size: 64, num_hidden_layers: 3, num_attention_heads: 4, intermediate_size: 256,
+         image_size: 56, patch_size: 14}
+text: {hidden_size: 128, num_hidden_layers: 3, num_attention_heads: 4, intermediate_size: 256,
+       vocab_size: 576, rms_norm_eps: 1.0e-5}

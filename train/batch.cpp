@@ -1,0 +1,82 @@
+#include "train/batch.h"
+
+#include <torch/torch.h>
+
+#include "common/error.h"
+#include "data/image_preprocess.h"
+#include "data/pixel_values.h"
+
+namespace motif::train {
+
+PromptSettings prompt_settings(const std::string& system_name, const std::string& question_name,
+                               const std::string& loss_name) {
+  PromptSettings s;
+  s.system = data::system_prompt(system_name == "curious_human" ? data::SystemPrompt::kCuriousHuman
+                                                                : data::SystemPrompt::kCuriousUser);
+  s.question = question_name == "fixture" ? data::QuestionTemplate::kFixturePlaceholder
+                                          : data::QuestionTemplate::kMotif;
+  s.loss = loss_name == "llava" ? LossMode::kLlava : LossMode::kAnswer;
+  return s;
+}
+
+BatchBuilder::BatchBuilder(std::shared_ptr<data::Tokenizer> tokenizer, const model::LlavaConfig& config,
+                           PromptSettings settings)
+    : tok_(std::move(tokenizer)), config_(config), settings_(std::move(settings)) {
+  zero_id_ = tok_->piece_to_id("0");
+  one_id_ = tok_->piece_to_id("1");
+  MOTIF_CHECK(zero_id_ != tok_->unk_id() && one_id_ != tok_->unk_id(),
+              "tokenizer has no \"0\"/\"1\" pieces; MotIF answers need them");
+  MOTIF_CHECK(tok_->vocab_size() <= config_.text.vocab_size,
+              "tokenizer has {} pieces but the model vocabulary is {}", tok_->vocab_size(),
+              config_.text.vocab_size);
+}
+
+Batch BatchBuilder::build(const std::vector<Example>& examples) const {
+  MOTIF_CHECK(!examples.empty(), "empty batch");
+  const int64_t batch = static_cast<int64_t>(examples.size());
+  const int64_t size = config_.vision.image_size;
+  const int64_t image_tokens = config_.image_tokens();
+  const int64_t pad = config_.pad_token_id >= 0 ? config_.pad_token_id : 0;
+  std::vector<data::PromptIds> prompts;
+  std::vector<at::Tensor> pixels;
+  int64_t max_len = 0;
+  for (const auto& ex : examples) {
+    const auto question = data::question_text(settings_.question, ex.task, ex.motion);
+    const auto prompt = data::training_prompt(settings_.system, question, ex.label ? "1" : "0");
+    prompts.push_back(data::tokenize_prompt(*tok_, prompt, config_.image_token_index));
+    max_len = std::max<int64_t>(max_len, static_cast<int64_t>(prompts.back().ids.size()));
+    cv::Mat img = ex.image;
+    if (img.rows != size || img.cols != size) img = data::preprocess_u8(img, static_cast<int>(size));
+    pixels.push_back(data::pixel_values(img));
+  }
+  auto ids = at::full({batch, max_len}, pad, at::kLong);
+  auto mask = at::zeros({batch, max_len}, at::kLong);
+  auto labels = at::full({batch, max_len}, config_.ignore_index, at::kLong);
+  auto positions = at::empty({batch}, at::kLong);
+  auto answers = at::empty({batch}, at::kLong);
+  for (int64_t b = 0; b < batch; ++b) {
+    const auto& p = prompts[static_cast<size_t>(b)];
+    const int64_t n = static_cast<int64_t>(p.ids.size());
+    ids[b].slice(0, 0, n).copy_(at::tensor(p.ids, at::kLong));
+    mask[b].slice(0, 0, n).fill_(1);
+    if (settings_.loss == LossMode::kLlava) {
+      labels[b].slice(0, 0, n).copy_(at::tensor(p.labels, at::kLong));
+    } else {
+      labels[b][p.answer_index] = p.ids[static_cast<size_t>(p.answer_index)];
+    }
+    // One image placeholder before the answer becomes image_tokens positions.
+    positions[b] = p.space_index + image_tokens - 1;
+    answers[b] = examples[static_cast<size_t>(b)].label;
+  }
+  Batch out;
+  out.inputs.input_ids = ids;
+  out.inputs.attention_mask = mask;
+  out.inputs.labels = labels;
+  out.inputs.pixel_values = at::stack(pixels);
+  out.answer_positions = positions;
+  out.answer_labels = answers;
+  for (const auto& ex : examples) out.examples.push_back(&ex);
+  return out;
+}
+
+}  // namespace motif::train

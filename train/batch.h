@@ -1,0 +1,58 @@
+// From (image, task, motion, label) examples to model inputs: the vicuna_v1 MotIF prompt,
+// tokenized like LLaVA, right-padded, with labels for the chosen loss and the merged-sequence
+// position whose logits predict the answer digit (the "▁" after `ASSISTANT:`, spec §6.3).
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "data/prompt.h"
+#include "data/tokenizer.h"
+#include "model/config.h"
+#include "model/llava.h"
+
+namespace motif::train {
+
+struct Example {
+  cv::Mat image;  // RGB uint8 (any size; resized to the model's image size when needed)
+  std::string task, motion;
+  int label = 0;  // 1: the trajectory follows the motion description
+  std::string category, agent, split, demo_id;
+};
+
+enum class LossMode { kAnswer, kLlava };
+
+struct PromptSettings {
+  std::string system;  // full system prompt text
+  data::QuestionTemplate question = data::QuestionTemplate::kMotif;
+  LossMode loss = LossMode::kAnswer;
+};
+
+struct Batch {
+  model::LlavaInputs inputs;
+  at::Tensor answer_positions;  // [B] merged position whose logits predict the digit
+  at::Tensor answer_labels;     // [B] 0/1
+  std::vector<const Example*> examples;
+};
+
+class BatchBuilder {
+ public:
+  BatchBuilder(std::shared_ptr<data::Tokenizer> tokenizer, const model::LlavaConfig& config,
+               PromptSettings settings);
+  Batch build(const std::vector<Example>& examples) const;
+  int64_t digit_id(int digit) const { return digit ? one_id_ : zero_id_; }
+
+ private:
+  std::shared_ptr<data::Tokenizer> tok_;
+  model::LlavaConfig config_;
+  PromptSettings settings_;
+  int64_t zero_id_, one_id_;
+};
+
+PromptSettings prompt_settings(const std::string& system_name, const std::string& question_name,
+                               const std::string& loss_name);
+
+}  // namespace motif::train

@@ -1,0 +1,78 @@
+#include "train/session.h"
+
+#include <torch/torch.h>
+
+#include "common/error.h"
+#include "common/log.h"
+#include "lora/adapter_io.h"
+#include "lora/inject.h"
+#include "model/checkpoint.h"
+
+namespace motif::train {
+
+Session open_session(const TrainConfig& cfg, const std::string& adapter_dir) {
+  Session s;
+  s.config = cfg;
+  model::ModelSpec spec;
+  spec.weights = cfg.model.weights;
+  spec.config = !cfg.model.config.empty() ? cfg.model.config : cfg.model.preset;
+  spec.vision = cfg.model.vision;
+  spec.dtype = cfg.model.dtype == "bf16" ? at::kBFloat16 : at::kFloat;
+  if (!spec.weights.empty()) {
+    auto loaded = model::load_model(spec);
+    s.model_config = loaded.config;
+    s.model = loaded.model;
+  } else {
+    s.model_config = model::resolve_config(spec);
+    s.model = model::Llava(s.model_config, at::TensorOptions().dtype(spec.dtype));
+    model::init_random_weights(s.model, static_cast<uint64_t>(cfg.model.init_seed));
+    log_info("model: {} randomly initialised (seed {}), no pretrained weights", s.model_config.name,
+             cfg.model.init_seed);
+  }
+  if (!adapter_dir.empty()) {
+    s.adapter = lora::load_adapter(adapter_dir, s.model);
+  } else if (cfg.lora.enabled) {
+    lora::LoraConfig lc;
+    lc.r = cfg.lora.r;
+    lc.lora_alpha = cfg.lora.alpha;
+    lc.lora_dropout = cfg.lora.dropout;
+    lc.use_rslora = cfg.lora.use_rslora;
+    lc.target_modules = cfg.lora.target_modules;
+    if (lc.target_modules.empty()) lc.target_regex = cfg.lora.target_regex;
+    lc.base_model_name_or_path = cfg.model.weights.empty() ? s.model_config.name : cfg.model.weights;
+    lc.validate(cfg.source_file + ": lora");
+    s.adapter = lora::inject_lora(s.model, lc, cfg.train.seed);
+  }
+  s.tokenizer = data::Tokenizer::load(cfg.tokenizer);
+  s.builder = std::make_unique<BatchBuilder>(
+      s.tokenizer, s.model_config,
+      prompt_settings(cfg.data.system_prompt, cfg.data.question, cfg.train.loss));
+  return s;
+}
+
+void select_trainable(Session& s) {
+  for (auto& p : s.model->parameters()) p.set_requires_grad(false);
+  s.trainable.clear();
+  if (s.adapter) {
+    for (auto& [name, t] : s.adapter->named_parameters()) {
+      t.set_requires_grad(true);
+      s.trainable.emplace_back(name, t);
+    }
+  }
+  const auto& tr = s.config.trainable;
+  for (auto& item : s.model->named_parameters(/*recurse=*/true)) {
+    const auto& n = item.key();
+    if (n.find(".lora_A.") != std::string::npos || n.find(".lora_B.") != std::string::npos) continue;
+    const bool on = (tr.projector && n.rfind("multi_modal_projector.", 0) == 0) ||
+                    (tr.vision_tower && n.rfind("vision_tower.", 0) == 0) ||
+                    (tr.language_model && n.rfind("language_model.", 0) == 0);
+    if (!on) continue;
+    MOTIF_CHECK(item.value().scalar_type() == at::kFloat,
+                "{} trains but is stored as {}; use model.dtype f32 for trainable base weights", n,
+                c10::toString(item.value().scalar_type()));
+    item.value().set_requires_grad(true);
+    s.trainable.emplace_back(n, item.value());
+  }
+}
+
+}  // namespace motif::train

@@ -1,0 +1,37 @@
+// Everything a run needs, built from a TrainConfig: the model (loaded or randomly initialised),
+// LoRA injected, the tokenizer and the batch builder. Shared by train, eval, score and rank.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "data/tokenizer.h"
+#include "lora/adapter.h"
+#include "model/llava.h"
+#include "train/batch.h"
+#include "train/train_config.h"
+
+namespace motif::train {
+
+struct Session {
+  TrainConfig config;
+  model::LlavaConfig model_config;
+  model::Llava model{nullptr};
+  std::optional<lora::Adapter> adapter;
+  std::shared_ptr<data::Tokenizer> tokenizer;
+  std::unique_ptr<BatchBuilder> builder;
+
+  // (name, tensor) of everything that trains: adapter keys for LoRA, canonical names otherwise.
+  std::vector<std::pair<std::string, at::Tensor>> trainable;
+};
+
+// Builds the model; with `adapter_dir` the adapter is loaded instead of freshly injected.
+Session open_session(const TrainConfig& config, const std::string& adapter_dir = "");
+
+// Marks what trains per config.trainable and the adapter; fills session.trainable.
+void select_trainable(Session& session);
+
+}  // namespace motif::train

@@ -1,0 +1,208 @@
+#include "train/train_config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <sstream>
+
+#include "common/error.h"
+#include "common/yaml_reader.h"
+
+namespace motif::train {
+namespace fs = std::filesystem;
+
+void TrainConfig::validate() const {
+  auto need = [&](bool ok, const std::string& key, const std::string& what) {
+    if (!ok) throw ConfigError(fmt::format("{}: {}: {}", source_file, key, what));
+  };
+  need(!model.preset.empty() || !model.config.empty() || !model.weights.empty(), "model",
+       "give model.preset, model.config or model.weights");
+  need(model.dtype == "f32" || model.dtype == "bf16", "model.dtype", "expected f32 or bf16");
+  need(!tokenizer.empty(), "tokenizer", "path of a SentencePiece tokenizer.model is required");
+  need(lora.r > 0, "lora.r", "must be positive");
+  need(lora.dropout >= 0 && lora.dropout < 1, "lora.dropout", "must be in [0, 1)");
+  need(optim.lr > 0 && optim.projector_lr >= 0, "optim.lr", "learning rates must be positive");
+  need(optim.weight_decay >= 0, "optim.weight_decay", "must be >= 0");
+  need(schedule.name == "cosine" || schedule.name == "constant", "schedule.name",
+       "expected cosine or constant");
+  need(schedule.warmup_ratio >= 0 && schedule.warmup_ratio < 1, "schedule.warmup_ratio", "must be in [0, 1)");
+  need(!data.shards.empty(), "data.shards", "folder of shards (motif build-shards) is required");
+  need(data.system_prompt == "curious_user" || data.system_prompt == "curious_human",
+       "data.system_prompt", "expected curious_user or curious_human");
+  need(data.question == "motif" || data.question == "fixture", "data.question", "expected motif or fixture");
+  need(train.batch_size > 0, "train.batch_size", "must be positive");
+  need(train.grad_accum > 0, "train.grad_accum", "must be positive");
+  need(train.epochs > 0 || train.max_steps > 0, "train.epochs", "give epochs > 0 or max_steps > 0");
+  need(train.loss == "answer" || train.loss == "llava", "train.loss", "expected answer or llava");
+  need(eval.metric == "f1" || eval.metric == "precision" || eval.metric == "recall" || eval.metric == "accuracy",
+       "eval.metric", "expected f1, precision, recall or accuracy");
+  need(checkpoint.keep_last >= 1, "checkpoint.keep_last", "must be >= 1");
+  need(lora.enabled || trainable.projector || trainable.vision_tower || trainable.language_model,
+       "trainable", "nothing would train");
+}
+
+TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& file) {
+  TrainConfig c;
+  c.source_file = file;
+  YamlReader top(root, file, "");
+  if (auto n = top.child("model")) {
+    YamlReader r(n, file, "model.");
+    r.get("preset", c.model.preset);
+    r.get("config", c.model.config);
+    r.get("weights", c.model.weights);
+    r.get("vision", c.model.vision);
+    r.get("init_seed", c.model.init_seed);
+    r.get("dtype", c.model.dtype);
+    r.reject_unknown();
+  }
+  top.get("tokenizer", c.tokenizer);
+  if (auto n = top.child("lora")) {
+    YamlReader r(n, file, "lora.");
+    r.get("enabled", c.lora.enabled);
+    r.get("r", c.lora.r);
+    r.get("alpha", c.lora.alpha);
+    r.get("dropout", c.lora.dropout);
+    r.get("use_rslora", c.lora.use_rslora);
+    r.get("target_modules", c.lora.target_modules);
+    r.get("target_regex", c.lora.target_regex);
+    r.reject_unknown();
+  }
+  if (auto n = top.child("trainable")) {
+    YamlReader r(n, file, "trainable.");
+    r.get("projector", c.trainable.projector);
+    r.get("vision_tower", c.trainable.vision_tower);
+    r.get("language_model", c.trainable.language_model);
+    r.reject_unknown();
+  }
+  if (auto n = top.child("optim")) {
+    YamlReader r(n, file, "optim.");
+    r.get("lr", c.optim.lr);
+    r.get("projector_lr", c.optim.projector_lr);
+    r.get("weight_decay", c.optim.weight_decay);
+    r.get("beta1", c.optim.beta1);
+    r.get("beta2", c.optim.beta2);
+    r.get("eps", c.optim.eps);
+    r.get("max_grad_norm", c.optim.max_grad_norm);
+    r.reject_unknown();
+  }
+  if (auto n = top.child("schedule")) {
+    YamlReader r(n, file, "schedule.");
+    r.get("name", c.schedule.name);
+    r.get("warmup_ratio", c.schedule.warmup_ratio);
+    r.reject_unknown();
+  }
+  if (auto n = top.child("data")) {
+    YamlReader r(n, file, "data.");
+    r.get("shards", c.data.shards);
+    r.get("train_split", c.data.train_split);
+    r.get("val_split", c.data.val_split);
+    r.get("shuffle_buffer", c.data.shuffle_buffer);
+    r.get("system_prompt", c.data.system_prompt);
+    r.get("question", c.data.question);
+    r.reject_unknown();
+  }
+  if (auto n = top.child("train")) {
+    YamlReader r(n, file, "train.");
+    r.get("batch_size", c.train.batch_size);
+    r.get("grad_accum", c.train.grad_accum);
+    r.get("epochs", c.train.epochs);
+    r.get("max_steps", c.train.max_steps);
+    r.get("seed", c.train.seed);
+    r.get("threads", c.train.threads);
+    r.get("bf16", c.train.bf16);
+    r.get("gradient_checkpointing", c.train.gradient_checkpointing);
+    r.get("loss", c.train.loss);
+    r.get("log_every", c.train.log_every);
+    r.reject_unknown();
+  }
+  if (auto n = top.child("eval")) {
+    YamlReader r(n, file, "eval.");
+    r.get("every_steps", c.eval.every_steps);
+    r.get("split", c.eval.split);
+    r.get("metric", c.eval.metric);
+    r.get("max_items", c.eval.max_items);
+    r.get("batch_size", c.eval.batch_size);
+    r.reject_unknown();
+  }
+  if (auto n = top.child("checkpoint")) {
+    YamlReader r(n, file, "checkpoint.");
+    r.get("every_steps", c.checkpoint.every_steps);
+    r.get("keep_last", c.checkpoint.keep_last);
+    r.reject_unknown();
+  }
+  if (auto n = top.child("output")) {
+    YamlReader r(n, file, "output.");
+    r.get("dir", c.output_dir);
+    r.reject_unknown();
+  }
+  top.reject_unknown();
+  c.validate();
+  return c;
+}
+
+TrainConfig load_train_config(const std::string& path, const std::vector<std::string>& overrides) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(fmt::format("{}: cannot open training config", path));
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(fmt::format("{}:{}:{}: {}", path, e.mark.line + 1, e.mark.column + 1, e.msg));
+  }
+  if (!root.IsMap()) root = YAML::Node(YAML::NodeType::Map);
+  for (const auto& o : overrides) apply_yaml_override(root, o);
+  return train_config_from_yaml(root, path);
+}
+
+std::string to_yaml(const TrainConfig& c) {
+  YAML::Emitter e;
+  e << YAML::BeginMap;
+  e << YAML::Key << "model" << YAML::Value << YAML::BeginMap << YAML::Key << "preset" << YAML::Value
+    << c.model.preset << YAML::Key << "config" << YAML::Value << c.model.config << YAML::Key << "weights"
+    << YAML::Value << c.model.weights << YAML::Key << "vision" << YAML::Value << c.model.vision
+    << YAML::Key << "init_seed" << YAML::Value << c.model.init_seed << YAML::Key << "dtype"
+    << YAML::Value << c.model.dtype << YAML::EndMap;
+  e << YAML::Key << "tokenizer" << YAML::Value << c.tokenizer;
+  e << YAML::Key << "lora" << YAML::Value << YAML::BeginMap << YAML::Key << "enabled" << YAML::Value
+    << c.lora.enabled << YAML::Key << "r" << YAML::Value << c.lora.r << YAML::Key << "alpha" << YAML::Value
+    << c.lora.alpha << YAML::Key << "dropout" << YAML::Value << c.lora.dropout << YAML::Key << "use_rslora"
+    << YAML::Value << c.lora.use_rslora << YAML::Key << "target_modules" << YAML::Value << YAML::Flow
+    << c.lora.target_modules << YAML::Key << "target_regex" << YAML::Value << c.lora.target_regex
+    << YAML::EndMap;
+  e << YAML::Key << "trainable" << YAML::Value << YAML::BeginMap << YAML::Key << "projector" << YAML::Value
+    << c.trainable.projector << YAML::Key << "vision_tower" << YAML::Value << c.trainable.vision_tower
+    << YAML::Key << "language_model" << YAML::Value << c.trainable.language_model << YAML::EndMap;
+  e << YAML::Key << "optim" << YAML::Value << YAML::BeginMap << YAML::Key << "lr" << YAML::Value << c.optim.lr
+    << YAML::Key << "projector_lr" << YAML::Value << c.optim.projector_lr << YAML::Key << "weight_decay"
+    << YAML::Value << c.optim.weight_decay << YAML::Key << "beta1" << YAML::Value << c.optim.beta1
+    << YAML::Key << "beta2" << YAML::Value << c.optim.beta2 << YAML::Key << "eps" << YAML::Value << c.optim.eps
+    << YAML::Key << "max_grad_norm" << YAML::Value << c.optim.max_grad_norm << YAML::EndMap;
+  e << YAML::Key << "schedule" << YAML::Value << YAML::BeginMap << YAML::Key << "name" << YAML::Value
+    << c.schedule.name << YAML::Key << "warmup_ratio" << YAML::Value << c.schedule.warmup_ratio << YAML::EndMap;
+  e << YAML::Key << "data" << YAML::Value << YAML::BeginMap << YAML::Key << "shards" << YAML::Value
+    << c.data.shards << YAML::Key << "train_split" << YAML::Value << c.data.train_split << YAML::Key
+    << "val_split" << YAML::Value << c.data.val_split << YAML::Key << "shuffle_buffer" << YAML::Value
+    << c.data.shuffle_buffer << YAML::Key << "system_prompt" << YAML::Value << c.data.system_prompt
+    << YAML::Key << "question" << YAML::Value << c.data.question << YAML::EndMap;
+  e << YAML::Key << "train" << YAML::Value << YAML::BeginMap << YAML::Key << "batch_size" << YAML::Value
+    << c.train.batch_size << YAML::Key << "grad_accum" << YAML::Value << c.train.grad_accum << YAML::Key
+    << "epochs" << YAML::Value << c.train.epochs << YAML::Key << "max_steps" << YAML::Value << c.train.max_steps
+    << YAML::Key << "seed" << YAML::Value << c.train.seed << YAML::Key << "threads" << YAML::Value
+    << c.train.threads << YAML::Key << "bf16" << YAML::Value << c.train.bf16 << YAML::Key
+    << "gradient_checkpointing" << YAML::Value << c.train.gradient_checkpointing << YAML::Key << "loss"
+    << YAML::Value << c.train.loss << YAML::Key << "log_every" << YAML::Value << c.train.log_every
+    << YAML::EndMap;
+  e << YAML::Key << "eval" << YAML::Value << YAML::BeginMap << YAML::Key << "every_steps" << YAML::Value
+    << c.eval.every_steps << YAML::Key << "split" << YAML::Value << c.eval.split << YAML::Key << "metric"
+    << YAML::Value << c.eval.metric << YAML::Key << "max_items" << YAML::Value << c.eval.max_items
+    << YAML::Key << "batch_size" << YAML::Value << c.eval.batch_size << YAML::EndMap;
+  e << YAML::Key << "checkpoint" << YAML::Value << YAML::BeginMap << YAML::Key << "every_steps" << YAML::Value
+    << c.checkpoint.every_steps << YAML::Key << "keep_last" << YAML::Value << c.checkpoint.keep_last
+    << YAML::EndMap;
+  e << YAML::Key << "output" << YAML::Value << YAML::BeginMap << YAML::Key << "dir" << YAML::Value
+    << c.output_dir << YAML::EndMap;
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+}  // namespace motif::train

@@ -1,0 +1,312 @@
+#include "train/trainer.h"
+
+#include <torch/torch.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "common/log.h"
+#include "common/runtime.h"
+#include "data/pair_stream.h"
+#include "lora/adapter_io.h"
+#include "model/safetensors.h"
+#include "train/detector.h"
+#include "train/schedule.h"
+#include "train/session.h"
+
+namespace motif::train {
+namespace fs = std::filesystem;
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string format_duration(double seconds) {
+  const auto s = static_cast<int64_t>(seconds);
+  if (s >= 3600) return fmt::format("{}h{:02}m", s / 3600, (s % 3600) / 60);
+  return fmt::format("{}m{:02}s", s / 60, s % 60);
+}
+
+std::optional<double> pick_metric(const MetricsTable& table, const std::string& metric) {
+  const auto& sc = table.overall.scores;
+  if (metric == "precision") return sc.precision;
+  if (metric == "recall") return sc.recall;
+  if (metric == "accuracy") return sc.accuracy;
+  return sc.f1;
+}
+
+class Trainer {
+ public:
+  Trainer(TrainConfig config, std::string run_dir)
+      : session_(open_session(config)), run_dir_(std::move(run_dir)) {
+    configure_threads(static_cast<int>(session_.config.train.threads));
+    at::manual_seed(session_.config.train.seed);
+    select_trainable(session_);
+    build_optimizer();
+    data::PairStreamOptions so;
+    so.split = cfg().data.train_split;
+    so.seed = cfg().train.seed;
+    so.shuffle_buffer = static_cast<int>(cfg().data.shuffle_buffer);
+    so.mode = data::StreamMode::kPairs;
+    stream_ = std::make_unique<data::PairStream>(cfg().data.shards, so);
+    stream_->start_epoch(0);
+    const int64_t per_step = cfg().train.batch_size * cfg().train.grad_accum;
+    MOTIF_CHECK(stream_->size() > 0, "{}: no \"{}\" pairs in the shards", cfg().data.shards,
+                cfg().data.train_split);
+    steps_per_epoch_ = std::max<int64_t>(1, stream_->size() / per_step);
+    total_steps_ = cfg().train.max_steps > 0 ? cfg().train.max_steps : cfg().train.epochs * steps_per_epoch_;
+  }
+
+  const TrainConfig& cfg() const { return session_.config; }
+
+  void restore_latest() {
+    const auto latest = latest_checkpoint();
+    MOTIF_CHECK(!latest.empty(), "{}: no checkpoint to resume from", run_dir_);
+    const auto state = nlohmann::json::parse(read_text_file(latest + "/state.json"));
+    step_ = state.at("step").get<int64_t>();
+    epoch_ = state.at("epoch").get<int>();
+    if (state.contains("best_metric") && !state.at("best_metric").is_null()) {
+      best_metric_ = state.at("best_metric").get<double>();
+    }
+    stream_->restore(data::StreamState::from_json(state.at("stream").dump()));
+    auto tensors = model::SafetensorsFile::open(latest + "/trainable.safetensors");
+    at::NoGradGuard no_grad;
+    for (auto& [name, t] : session_.trainable) {
+      MOTIF_CHECK(tensors->contains(name), "{}/trainable.safetensors: missing \"{}\"", latest, name);
+      t.copy_(tensors->tensor(name));
+    }
+    auto generator = at::detail::getDefaultCPUGenerator();
+    generator.set_state(tensors->tensor("rng.cpu").clone());
+    torch::serialize::InputArchive archive;
+    archive.load_from(latest + "/optimizer.pt");
+    optimizer_->load(archive);
+    log_info("resumed {} at step {}/{} (epoch {})", run_dir_, step_, total_steps_, epoch_);
+  }
+
+  TrainResult run() {
+    std::ofstream log(run_dir_ + "/metrics.jsonl", std::ios::app);
+    const auto t0 = Clock::now();
+    const int64_t start_step = step_;
+    double loss_value = 0.0;
+    log_info("training {} steps ({} per epoch), batch {} x accum {}, {} trainable tensors", total_steps_,
+             steps_per_epoch_, cfg().train.batch_size, cfg().train.grad_accum, session_.trainable.size());
+    while (step_ < total_steps_) {
+      set_learning_rates();
+      session_.model->train();
+      loss_value = 0.0;
+      for (int64_t micro = 0; micro < cfg().train.grad_accum; ++micro) {
+        auto examples = next_examples(cfg().train.batch_size);
+        auto batch = session_.builder->build(examples);
+        model::ForwardOptions opts;
+        opts.full_logits = false;
+        opts.checkpoint_layers = cfg().train.gradient_checkpointing;
+        auto out = session_.model->forward(batch.inputs, opts);
+        auto loss = out.loss / static_cast<double>(cfg().train.grad_accum);
+        loss.backward();
+        loss_value += loss.item<double>();
+      }
+      if (!std::isfinite(loss_value)) {
+        throw Error(fmt::format("step {}: loss is {}; stopping. The last good checkpoint is {}", step_ + 1,
+                                loss_value, latest_checkpoint().empty() ? "none" : latest_checkpoint()));
+      }
+      double grad_norm = 0.0;
+      std::vector<at::Tensor> params;
+      for (auto& [n, t] : session_.trainable) params.push_back(t);
+      grad_norm = cfg().optim.max_grad_norm > 0
+                      ? torch::nn::utils::clip_grad_norm_(params, cfg().optim.max_grad_norm)
+                      : 0.0;
+      optimizer_->step();
+      optimizer_->zero_grad();
+      ++step_;
+      const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+      const double samples_per_s = static_cast<double>((step_ - start_step) * cfg().train.batch_size *
+                                                       cfg().train.grad_accum) / std::max(elapsed, 1e-9);
+      const double eta = elapsed / static_cast<double>(step_ - start_step) * static_cast<double>(total_steps_ - step_);
+      if (step_ % std::max<int64_t>(1, cfg().train.log_every) == 0 || step_ == total_steps_) {
+        log_info("step {}/{} | loss {:.4f} | lr {:.2e} | grad {:.3f} | {:.1f} samples/s | ETA {}", step_,
+                 total_steps_, loss_value, current_lr_, grad_norm, samples_per_s, format_duration(eta));
+      }
+      log << nlohmann::json{{"step", step_}, {"loss", loss_value}, {"lr", current_lr_}, {"grad_norm", grad_norm},
+                            {"samples_per_s", samples_per_s}, {"epoch", epoch_}}.dump()
+          << "\n";
+      log.flush();
+      const bool epoch_end = step_ % steps_per_epoch_ == 0;
+      const bool eval_now = cfg().eval.every_steps > 0 ? step_ % cfg().eval.every_steps == 0 : epoch_end;
+      if (eval_now || step_ == total_steps_) evaluate(log);
+      if ((cfg().checkpoint.every_steps > 0 && step_ % cfg().checkpoint.every_steps == 0) ||
+          step_ == total_steps_) {
+        save_checkpoint();
+      }
+    }
+    if (session_.adapter) {
+      lora::save_adapter(run_dir_ + "/adapter", *session_.adapter, session_.model);
+    }
+    write_trainable(run_dir_ + "/trainable.safetensors", false);
+    log_info("done: {} steps, final adapter in {}/adapter", step_, run_dir_);
+    return {step_, loss_value, run_dir_};
+  }
+
+ private:
+  void build_optimizer() {
+    std::vector<at::Tensor> main, projector;
+    for (auto& [name, t] : session_.trainable) {
+      (name.rfind("multi_modal_projector.", 0) == 0 ? projector : main).push_back(t);
+    }
+    auto options = [&](double lr) {
+      auto o = std::make_unique<torch::optim::AdamWOptions>(lr);
+      o->betas({cfg().optim.beta1, cfg().optim.beta2}).eps(cfg().optim.eps).weight_decay(cfg().optim.weight_decay);
+      return o;
+    };
+    std::vector<torch::optim::OptimizerParamGroup> groups;
+    base_lrs_.clear();
+    if (!main.empty()) {
+      groups.emplace_back(main, options(cfg().optim.lr));
+      base_lrs_.push_back(cfg().optim.lr);
+    }
+    if (!projector.empty()) {
+      groups.emplace_back(projector, options(cfg().optim.projector_lr));
+      base_lrs_.push_back(cfg().optim.projector_lr);
+    }
+    MOTIF_CHECK(!groups.empty(), "nothing to train: check lora.enabled and trainable.*");
+    optimizer_ = std::make_unique<torch::optim::AdamW>(std::move(groups), torch::optim::AdamWOptions(cfg().optim.lr));
+  }
+
+  void set_learning_rates() {
+    const double mult = lr_multiplier(cfg().schedule.name, step_, total_steps_, cfg().schedule.warmup_ratio);
+    auto& groups = optimizer_->param_groups();
+    for (size_t i = 0; i < groups.size(); ++i) {
+      static_cast<torch::optim::AdamWOptions&>(groups[i].options()).lr(base_lrs_[i] * mult);
+    }
+    current_lr_ = base_lrs_[0] * mult;
+  }
+
+  std::vector<Example> next_examples(int64_t n) {
+    std::vector<Example> out;
+    while (static_cast<int64_t>(out.size()) < n) {
+      auto pair = stream_->next_pair();
+      if (!pair) {
+        stream_->start_epoch(++epoch_);
+        continue;
+      }
+      out.push_back({pair->image, pair->info.task, pair->info.motion, pair->info.label, pair->info.category,
+                     pair->info.agent, pair->info.split, pair->info.demo_id});
+    }
+    return out;
+  }
+
+  void evaluate(std::ofstream& log) {
+    session_.model->eval();
+    if (session_.adapter) session_.adapter->set_training(false);
+    const auto t0 = Clock::now();
+    auto records = evaluate_shards(session_.model, *session_.builder, cfg().data.shards, cfg().eval.split,
+                                   cfg().eval.batch_size, cfg().eval.max_items);
+    if (session_.adapter) session_.adapter->set_training(true);
+    if (records.empty()) {
+      log_warn("eval: no \"{}\" pairs in {}; skipped", cfg().eval.split, cfg().data.shards);
+      return;
+    }
+    const auto table = compute_metrics(records, DecisionRule::argmax());
+    auto fmt_opt = [](const std::optional<double>& v) { return v ? fmt::format("{:.3f}", *v) : std::string("n/a"); };
+    const auto& sc = table.overall.scores;
+    log_info("eval {} @ step {}: precision {} recall {} f1 {} accuracy {} (n={}, {:.1f}s)", cfg().eval.split,
+             step_, fmt_opt(sc.precision), fmt_opt(sc.recall), fmt_opt(sc.f1), fmt_opt(sc.accuracy),
+             table.overall.counts.n(), std::chrono::duration<double>(Clock::now() - t0).count());
+    auto opt_json = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); };
+    log << nlohmann::json{{"step", step_}, {"eval_split", cfg().eval.split}, {"eval_precision", opt_json(sc.precision)},
+                          {"eval_recall", opt_json(sc.recall)}, {"eval_f1", opt_json(sc.f1)},
+                          {"eval_accuracy", opt_json(sc.accuracy)}, {"eval_n", table.overall.counts.n()}}.dump()
+        << "\n";
+    log.flush();
+    const auto value = pick_metric(table, cfg().eval.metric);
+    if (value && (!best_metric_ || *value > *best_metric_)) {
+      best_metric_ = *value;
+      if (session_.adapter) lora::save_adapter(run_dir_ + "/best", *session_.adapter, session_.model);
+      log_info("new best {} {:.4f} at step {} → {}/best", cfg().eval.metric, *value, step_, run_dir_);
+    }
+    session_.model->train();
+  }
+
+  void write_trainable(const std::string& path, bool with_rng) {
+    std::vector<std::pair<std::string, at::Tensor>> tensors;
+    for (auto& [name, t] : session_.trainable) tensors.emplace_back(name, t.detach());
+    if (with_rng) tensors.emplace_back("rng.cpu", at::detail::getDefaultCPUGenerator().get_state());
+    model::write_safetensors(path, tensors, {{"producer", "motif train"}});
+  }
+
+  void save_checkpoint() {
+    const auto root = run_dir_ + "/checkpoints";
+    fs::create_directories(root);
+    const auto dir = fmt::format("{}/step-{:07}", root, step_);
+    const auto tmp = dir + ".tmp";
+    fs::remove_all(tmp);
+    fs::create_directories(tmp);
+    write_trainable(tmp + "/trainable.safetensors", true);
+    torch::serialize::OutputArchive archive;
+    optimizer_->save(archive);
+    archive.save_to(tmp + "/optimizer.pt");
+    nlohmann::json state{{"step", step_}, {"epoch", epoch_}, {"total_steps", total_steps_},
+                         {"stream", nlohmann::json::parse(stream_->state().to_json())},
+                         {"best_metric", best_metric_ ? nlohmann::json(*best_metric_) : nlohmann::json()}};
+    write_text_atomically(tmp + "/state.json", state.dump(2) + "\n");
+    replace_directory(tmp, dir);
+    // keep-last-N
+    std::vector<std::string> all;
+    for (const auto& e : fs::directory_iterator(root)) {
+      const auto name = e.path().filename().string();
+      if (name.rfind("step-", 0) == 0 && name.find(".tmp") == std::string::npos) all.push_back(e.path().string());
+    }
+    std::sort(all.begin(), all.end());
+    while (static_cast<int64_t>(all.size()) > cfg().checkpoint.keep_last) {
+      fs::remove_all(all.front());
+      all.erase(all.begin());
+    }
+  }
+
+  std::string latest_checkpoint() const {
+    const auto root = run_dir_ + "/checkpoints";
+    if (!fs::exists(root)) return "";
+    std::string best;
+    for (const auto& e : fs::directory_iterator(root)) {
+      const auto name = e.path().filename().string();
+      if (name.rfind("step-", 0) != 0 || name.find(".tmp") != std::string::npos) continue;
+      if (!fs::exists(e.path() / "state.json")) continue;
+      if (e.path().string() > best) best = e.path().string();
+    }
+    return best;
+  }
+
+  Session session_;
+  std::string run_dir_;
+  std::unique_ptr<torch::optim::AdamW> optimizer_;
+  std::vector<double> base_lrs_;
+  std::unique_ptr<data::PairStream> stream_;
+  int64_t step_ = 0, steps_per_epoch_ = 1, total_steps_ = 1;
+  int epoch_ = 0;
+  double current_lr_ = 0.0;
+  std::optional<double> best_metric_;
+};
+
+}  // namespace
+
+TrainResult run_training(const TrainConfig& config) {
+  const auto& dir = config.output_dir;
+  if (fs::exists(dir + "/checkpoints") || fs::exists(dir + "/adapter")) {
+    throw ConfigError(fmt::format("{}: already holds a run; use --resume {} or another --out", dir, dir));
+  }
+  fs::create_directories(dir);
+  write_text_atomically(dir + "/config.yaml", to_yaml(config));
+  Trainer trainer(config, dir);
+  return trainer.run();
+}
+
+TrainResult resume_training(const std::string& resume_dir) {
+  auto config = load_train_config(resume_dir + "/config.yaml");
+  Trainer trainer(config, resume_dir);
+  trainer.restore_latest();
+  return trainer.run();
+}
+
+}  // namespace motif::train
