@@ -20,6 +20,7 @@ void add(CLI::App& app, Action (*reg)(CLI::App&)) {
 void register_all(CLI::App& app) {
   add(app, register_inspect);
   add(app, register_train);
+  add(app, register_eval);
   add(app, register_forward);
   add(app, register_convert);
   add(app, register_tokenize);

@@ -16,6 +16,7 @@ void run_selected(CLI::App& app);
 // One per command file; add new ones to commands.cpp.
 Action register_inspect(CLI::App& app);
 Action register_train(CLI::App& app);
+Action register_eval(CLI::App& app);
 Action register_forward(CLI::App& app);
 Action register_convert(CLI::App& app);
 Action register_tokenize(CLI::App& app);

@@ -1,6 +1,7 @@
 #include "common/runtime.h"
 
 #include <ATen/Parallel.h>
+#include <dlfcn.h>
 
 #include <cstdlib>
 #include <string>
@@ -17,6 +18,10 @@ void configure_threads(int threads) {
   }
   if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   at::set_num_threads(threads);
+  // LibTorch's GEMMs go to the system BLAS. OpenBLAS's pthread build ignores at::set_num_threads
+  // and would run its own pool beside ATen's OpenMP one (4 busy threads on 2 cores); set it too.
+  using SetThreads = void (*)(int);
+  if (auto set = reinterpret_cast<SetThreads>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(threads);
   g_threads = threads;
 }
 

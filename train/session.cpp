@@ -7,6 +7,9 @@
 #include "lora/adapter_io.h"
 #include "lora/inject.h"
 #include "model/checkpoint.h"
+#include "model/safetensors.h"
+
+#include <filesystem>
 
 namespace motif::train {
 
@@ -73,6 +76,37 @@ void select_trainable(Session& s) {
     item.value().set_requires_grad(true);
     s.trainable.emplace_back(n, item.value());
   }
+}
+
+}  // namespace motif::train
+
+namespace motif::train {
+
+Session open_run(const std::string& run_dir, bool best) {
+  auto config = load_train_config(run_dir + "/config.yaml");
+  const std::string adapter_dir = run_dir + (best ? "/best" : "/adapter");
+  const bool has_adapter = std::filesystem::exists(adapter_dir + "/adapter_config.json");
+  if (config.lora.enabled && !has_adapter) {
+    throw DataError(fmt::format("{}: no adapter (adapter_config.json) — has the run finished?", adapter_dir));
+  }
+  config.lora.enabled = has_adapter;
+  Session s = open_session(config, has_adapter ? adapter_dir : "");
+  const auto trained = run_dir + "/trainable.safetensors";
+  if (std::filesystem::exists(trained)) {
+    auto f = model::SafetensorsFile::open(trained);
+    auto params = s.model->named_parameters(/*recurse=*/true);
+    at::NoGradGuard no_grad;
+    for (const auto& [name, info] : f->tensors()) {
+      // LoRA tensors come from the adapter; the rest are base tensors trained in full.
+      if (name.rfind("base_model.", 0) == 0 || name == "rng.cpu") continue;
+      auto* p = params.find(name);
+      MOTIF_CHECK(p != nullptr, "{}: tensor \"{}\" is not a model parameter", trained, name);
+      p->copy_(f->tensor(name));
+    }
+  }
+  s.model->eval();
+  if (s.adapter) s.adapter->set_training(false);
+  return s;
 }
 
 }  // namespace motif::train

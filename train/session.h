@@ -35,3 +35,11 @@ Session open_session(const TrainConfig& config, const std::string& adapter_dir =
 void select_trainable(Session& session);
 
 }  // namespace motif::train
+
+namespace motif::train {
+
+// A finished (or checkpointed) run as a detector: its config, its final adapter (RUN/adapter, or
+// RUN/best with best=true) and any fully trained base tensors (RUN/trainable.safetensors).
+Session open_run(const std::string& run_dir, bool best = false);
+
+}  // namespace motif::train

@@ -1,0 +1,33 @@
+// motif eval --run RUN | --model M --adapter A [--tokenizer T]  --shards DIR --split val|test
+//            [--threshold T] [--out DIR]
+#include <cstdio>
+
+#include "cli/commands.h"
+#include "cli/detector_options.h"
+#include "train/evaluation.h"
+#include "train/report.h"
+
+namespace motif::cli {
+
+Action register_eval(CLI::App& app) {
+  auto* cmd = app.add_subcommand("eval", "per-task precision/recall of a trained detector on shards");
+  auto det = add_detector_options(cmd);
+  auto req = std::make_shared<train::EvalRequest>();
+  auto threshold = std::make_shared<double>(-1.0);
+  cmd->add_option("--shards", req->shards, "shard folder (motif build-shards)")->required();
+  cmd->add_option("--split", req->split, "val or test")->default_val("val");
+  cmd->add_option("--threshold", *threshold, "decide 1 when P(1) >= T (default: argmax)");
+  cmd->add_option("--out", req->out_dir, "report folder (default: RUN/eval or ./eval)");
+  cmd->add_option("--max-items", req->max_items, "evaluate at most this many pairs");
+  return [det, req, threshold] {
+    auto session = open_detector(*det);
+    if (*threshold >= 0) req->threshold = *threshold;
+    if (req->out_dir.empty()) req->out_dir = det->run.empty() ? "eval" : det->run + "/eval";
+    const auto table = train::run_evaluation(session, *req);
+    std::printf("%s\n", train::metrics_markdown(table).c_str());
+    std::printf("reports: %s/%s.{md,csv,json}, %s/pr_%s.png\n", req->out_dir.c_str(), req->split.c_str(),
+                req->out_dir.c_str(), req->split.c_str());
+  };
+}
+
+}  // namespace motif::cli

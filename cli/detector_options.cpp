@@ -1,0 +1,39 @@
+#include "cli/detector_options.h"
+
+#include "common/error.h"
+
+namespace motif::cli {
+
+std::shared_ptr<DetectorOptions> add_detector_options(CLI::App* cmd) {
+  auto o = std::make_shared<DetectorOptions>();
+  cmd->add_option("--run", o->run, "a run folder written by motif train");
+  cmd->add_flag("--best", o->best, "with --run: use the best eval checkpoint (RUN/best)");
+  cmd->add_option("--model", o->model, "base weights (file or checkpoint folder)");
+  cmd->add_option("--adapter", o->adapter, "PEFT LoRA adapter folder");
+  cmd->add_option("--config", o->config, "model config (default: beside --model)");
+  cmd->add_option("--tokenizer", o->tokenizer, "SentencePiece tokenizer.model (with --model)");
+  cmd->add_option("--system-prompt", o->system_prompt, "curious_user (MotIF) or curious_human");
+  cmd->add_option("--question", o->question, "question template: motif or fixture");
+  return o;
+}
+
+train::Session open_detector(const DetectorOptions& o) {
+  if (!o.run.empty()) return train::open_run(o.run, o.best);
+  if (o.model.empty()) throw ConfigError("give --run RUN, or --model M with --adapter A");
+  train::TrainConfig c;
+  c.source_file = "<command line>";
+  c.model.weights = o.model;
+  c.model.config = o.config;
+  c.tokenizer = o.tokenizer;
+  c.data.shards = "-";
+  c.data.system_prompt = o.system_prompt;
+  c.data.question = o.question;
+  c.lora.enabled = false;
+  c.validate();
+  auto s = train::open_session(c, o.adapter);
+  s.model->eval();
+  if (s.adapter) s.adapter->set_training(false);
+  return s;
+}
+
+}  // namespace motif::cli

@@ -1,0 +1,23 @@
+// How commands that use a trained detector find it: a run folder (--run RUN [--best]) or a model
+// plus a PEFT adapter (--model M --adapter A [--config C] [--tokenizer T]).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <memory>
+#include <string>
+
+#include "train/session.h"
+
+namespace motif::cli {
+
+struct DetectorOptions {
+  std::string run, model, adapter, config, tokenizer = "checkpoints/llama-tokenizer/tokenizer.model";
+  std::string system_prompt = "curious_user", question = "motif";
+  bool best = false;
+};
+
+std::shared_ptr<DetectorOptions> add_detector_options(CLI::App* cmd);
+train::Session open_detector(const DetectorOptions& options);
+
+}  // namespace motif::cli
