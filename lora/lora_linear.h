@@ -1,0 +1,48 @@
+// The LoRA branch of one Linear, as a model::LinearDelta (peft 0.10 `tuners/lora/layer.py`,
+// spec §7.2): delta(x) = scaling · B(A(dropout(x))), A = lora_A.weight [r, in],
+// B = lora_B.weight [out, r]. A and B are fp32 master weights whatever the base dtype: x is cast
+// to fp32 for the branch and the result cast back to x's dtype. Dropout only in training mode
+// (the lora_A module's is_training()), only on the branch input.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+#include <torch/nn/module.h>
+
+#include <cstdint>
+#include <memory>
+
+#include "model/linear.h"
+
+namespace motif::lora {
+
+// Holds one weight, registered as "<linear>.lora_A" / "<linear>.lora_B" (param "weight").
+class LoraWeightImpl : public torch::nn::Module {
+ public:
+  LoraWeightImpl(int64_t rows, int64_t cols);
+  at::Tensor weight;  // fp32
+};
+
+class LoraDelta : public model::LinearDelta {
+ public:
+  // Registers lora_A / lora_B as children of `base` (which must not have them yet).
+  // A ~ kaiming_uniform(a=√5) = U(−1/√in, 1/√in) drawn from `generator_seed`; B = 0.
+  LoraDelta(model::LinearImpl& base, int64_t r, double scaling, double dropout, uint64_t seed);
+
+  at::Tensor forward(const at::Tensor& x) override;  // x [..., in] -> [..., out] in x's dtype
+  // scaling · B·A [out, in] in fp32 (what merge adds to W).
+  at::Tensor delta_weight() const;
+
+  const at::Tensor& lora_A() const { return a_->weight; }
+  const at::Tensor& lora_B() const { return b_->weight; }
+  double scaling() const { return scaling_; }
+  double dropout() const { return dropout_; }
+  void set_training(bool on);
+  bool is_training() const { return a_->is_training(); }
+
+ private:
+  std::shared_ptr<LoraWeightImpl> a_, b_;
+  double scaling_;
+  double dropout_;
+};
+
+}  // namespace motif::lora
