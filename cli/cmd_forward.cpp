@@ -1,6 +1,9 @@
 // motif forward --model PATH [--config CONFIG] --inputs IN.safetensors --out OUT.safetensors
 // IN: input_ids, attention_mask, pixel_values [, labels] as in the fixture's inputs.safetensors.
 // OUT: logits [B,T,V] F32, image_features, vision_selected_features [, loss].
+// --adapter DIR applies a PEFT LoRA adapter (lora/adapter_io.h). --grads (needs --adapter and
+// labels) backpropagates the loss with only LoRA + projector trainable and adds grad.<name>
+// (adapter keys for LoRA, multi_modal_projector.* for the projector, as golden_lora names them).
 #include "cli/commands.h"
 #include "cli/forward_runner.h"
 #include "cli/model_options.h"

@@ -23,6 +23,7 @@ void register_all(CLI::App& app) {
   add(app, register_convert);
   add(app, register_tokenize);
   add(app, register_preprocess);
+  add(app, register_merge);
 }
 
 void run_selected(CLI::App& app) {

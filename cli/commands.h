@@ -19,5 +19,6 @@ Action register_forward(CLI::App& app);
 Action register_convert(CLI::App& app);
 Action register_tokenize(CLI::App& app);
 Action register_preprocess(CLI::App& app);
+Action register_merge(CLI::App& app);
 
 }  // namespace motif::cli

@@ -15,3 +15,8 @@ motif_test(model_tests
 motif_test(data_tests
   SRCS data/tokenizer_test.cpp data/prompt_test.cpp data/image_preprocess_test.cpp data/cli_data_test.cpp
   DEPS motif_data motif_model nlohmann_json::nlohmann_json)
+
+motif_test(lora_tests
+  SRCS lora/lora_config_test.cpp lora/lora_golden_test.cpp lora/adapter_io_test.cpp
+       lora/cli_lora_test.cpp
+  DEPS motif_lora motif_model)

@@ -3,7 +3,9 @@
 #include <gmock/gmock.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iterator>
 
@@ -128,8 +130,8 @@ TEST(AdapterIo, BadConfigNamesFileAndKey) {
   write_text_atomically(dir + "/adapter_config.json",
                         R"({"peft_type": "LORA", "r": 8, "use_dora": true})");
   expect_load_error(dir, {dir + "/adapter_config.json", "use_dora"});
-  write_text_atomically(dir + "/adapter_config.json", R"({"peft_type": "LORA", "r": 4,
-    "target_modules": ".*language_model.*\\.(q_proj|k_proj|v_proj|o_proj|gate_proj|up_proj|down_proj)"})");
+  write_text_atomically(dir + "/adapter_config.json", R"J({"peft_type": "LORA", "r": 4,
+    "target_modules": ".*language_model.*\\.(q_proj|k_proj|v_proj|o_proj|gate_proj|up_proj|down_proj)"})J");
   expect_load_error(dir, {"has shape [8, 64], expected [4, 64]"});
   fs::remove(dir + "/adapter_config.json");
   expect_load_error(dir, {dir + "/adapter_config.json", "missing"});

@@ -90,7 +90,8 @@ TEST_F(LoraGolden, InitIsDeterministicFromTheSeed) {
 TEST_F(LoraGolden, MergedEqualsUnmerged) {
   at::NoGradGuard no_grad;
   auto adapter = load_adapter(test_util::peft_fixture_folder("merge"), model);
-  const auto q = model->named_parameters().find("language_model.model.layers.0.self_attn.q_proj.weight");
+  auto params = model->named_parameters();
+  const auto* q = params.find("language_model.model.layers.0.self_attn.q_proj.weight");
   ASSERT_NE(q, nullptr);
   const auto w0 = q->clone();
   auto unmerged = model->forward(in, {}).logits;
