@@ -37,11 +37,11 @@ void run_forward(const model::ModelSpec& spec, const ForwardArgs& args) {
   if (args.grads && args.adapter.empty()) {
     throw ConfigError("forward: --grads needs --adapter (only LoRA + projector are trainable)");
   }
+  auto loaded = model::load_model(spec);
   auto in = read_inputs(args.inputs);
   if (args.grads && !in.labels.defined()) {
     throw DataError(fmt::format("{}: --grads needs a \"labels\" tensor for the loss", args.inputs));
   }
-  auto loaded = model::load_model(spec);
   std::optional<lora::Adapter> adapter;
   if (!args.adapter.empty()) adapter = lora::load_adapter(args.adapter, loaded.model);
 
