@@ -29,9 +29,15 @@ Action register_merge(CLI::App& app) {
     auto applied = lora::load_adapter(*adapter, loaded.model);
     const auto modules = applied.layers().size();
     applied.merge_and_unload();
-    model::save_checkpoint(loaded.model, loaded.config, *out, stored,
-                           {{"producer", "motif merge"}, {"base", o->weights}, {"adapter", *adapter}});
-    log_info("merged {} LoRA modules; wrote {}/model.safetensors and {}/config.json", modules, *out,
+    model::save_checkpoint(
+        loaded.model,
+        loaded.config,
+        *out,
+        stored,
+        {{"producer", "motif merge"}, {"base", o->weights}, {"adapter", *adapter}});
+    log_info("merged {} LoRA modules; wrote {}/model.safetensors and {}/config.json",
+             modules,
+             *out,
              *out);
   };
 }

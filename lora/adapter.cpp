@@ -34,12 +34,15 @@ void Adapter::set_training(bool on) {
 }
 
 // A layer is merged exactly when its Linear no longer runs the delta.
-bool Adapter::merged() const { return !layers_.empty() && !layers_.front().base->delta(); }
+bool Adapter::merged() const {
+  return !layers_.empty() && !layers_.front().base->delta();
+}
 
 void Adapter::merge() {
   at::NoGradGuard no_grad;
   for (auto& l : layers_) {
-    if (!l.base->delta()) continue;
+    if (!l.base->delta())
+      continue;
     auto& w = l.base->weight;
     w.copy_((w.to(at::kFloat) + l.delta->delta_weight()).to(w.scalar_type()));
     l.base->set_delta(nullptr);
@@ -49,7 +52,8 @@ void Adapter::merge() {
 void Adapter::unmerge() {
   at::NoGradGuard no_grad;
   for (auto& l : layers_) {
-    if (l.base->delta()) continue;
+    if (l.base->delta())
+      continue;
     auto& w = l.base->weight;
     w.copy_((w.to(at::kFloat) - l.delta->delta_weight()).to(w.scalar_type()));
     l.base->set_delta(l.delta);

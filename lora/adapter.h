@@ -10,12 +10,12 @@
 //   ...train...; lora::save_adapter(dir, adapter, *model);          // adapter_io.h
 #pragma once
 
-#include <ATen/core/Tensor.h>
-
 #include <memory>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include <ATen/core/Tensor.h>
 
 #include "lora/lora_config.h"
 #include "lora/lora_linear.h"
@@ -37,7 +37,9 @@ class Adapter {
   Adapter(LoraConfig config, std::vector<LoraLayer> layers);
 
   const LoraConfig& config() const { return config_; }
+
   const std::vector<LoraLayer>& layers() const { return layers_; }
+
   // (adapter key, tensor) for every lora_A / lora_B, in module order (A before B).
   std::vector<std::pair<std::string, at::Tensor>> named_parameters() const;
   std::vector<at::Tensor> parameters() const;

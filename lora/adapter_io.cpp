@@ -1,12 +1,11 @@
 #include "lora/adapter_io.h"
 
-#include <torch/torch.h>
-
-#include <unistd.h>
-
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <unistd.h>
+
+#include <torch/torch.h>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -19,12 +18,14 @@
 
 namespace motif::lora {
 namespace fs = std::filesystem;
+
 namespace {
 
 const std::string kPeftPrefix = "base_model.model.";
 
 bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 std::vector<std::pair<std::string, at::Tensor>> projector_tensors(model::Llava& model) {
@@ -39,47 +40,59 @@ std::vector<std::pair<std::string, at::Tensor>> projector_tensors(model::Llava& 
 // A file key → canonical parameter name (llava-hf < 4.52), through weight_names.h, so adapters
 // saved against the original LLaVA or the new llava-hf layout load too. nullopt if unknown.
 std::optional<std::string> canonical_key(const std::string& key) {
-  if (key.rfind(kPeftPrefix, 0) != 0) return std::nullopt;
+  if (key.rfind(kPeftPrefix, 0) != 0)
+    return std::nullopt;
   std::string rest = key.substr(kPeftPrefix.size());
   for (const char* tail : {".lora_A.weight", ".lora_B.weight"}) {
     if (ends_with(rest, tail)) {
       const std::string module = rest.substr(0, rest.size() - std::string(tail).size());
       auto canonical = model::canonical_name(module + ".weight");
-      if (!canonical) return std::nullopt;
+      if (!canonical)
+        return std::nullopt;
       return canonical->substr(0, canonical->size() - 7) + tail;  // drop ".weight"
     }
   }
   return model::canonical_name(rest);
 }
 
-std::optional<std::string> find_file(const fs::path& dir, std::initializer_list<const char*> names) {
+std::optional<std::string> find_file(const fs::path& dir,
+                                     std::initializer_list<const char*> names) {
   for (const char* n : names) {
-    if (fs::exists(dir / n)) return (dir / n).string();
+    if (fs::exists(dir / n))
+      return (dir / n).string();
   }
   return std::nullopt;
 }
 
 // Copies every tensor of `source` into `targets` (canonical name → parameter); collects problems.
-void fill(const model::TensorSource& source, std::map<std::string, at::Tensor>& targets,
-          std::map<std::string, bool>& filled, std::vector<std::string>& problems) {
+void fill(const model::TensorSource& source,
+          std::map<std::string, at::Tensor>& targets,
+          std::map<std::string, bool>& filled,
+          std::vector<std::string>& problems) {
   at::NoGradGuard no_grad;
   for (const auto& key : source.names()) {
     auto canonical = canonical_key(key);
     auto it = canonical ? targets.find(*canonical) : targets.end();
     if (it == targets.end()) {
-      problems.push_back(fmt::format("{}: unexpected key \"{}\" (no LoRA target or projector "
-                                     "parameter of this model has that name)", source.origin(key), key));
+      problems.push_back(
+          fmt::format("{}: unexpected key \"{}\" (no LoRA target or projector "
+                      "parameter of this model has that name)",
+                      source.origin(key),
+                      key));
       continue;
     }
     if (filled[it->first]) {
-      problems.push_back(fmt::format("{}: key \"{}\" fills {} a second time", source.origin(key), key,
-                                     it->first));
+      problems.push_back(
+          fmt::format("{}: key \"{}\" fills {} a second time", source.origin(key), key, it->first));
       continue;
     }
     const auto shape = source.shape(key);
     if (it->second.sizes().vec() != shape) {
-      problems.push_back(fmt::format("{}: key \"{}\" has shape {}, expected {}", source.origin(key), key,
-                                     model::shape_str(shape), model::shape_str(it->second.sizes())));
+      problems.push_back(fmt::format("{}: key \"{}\" has shape {}, expected {}",
+                                     source.origin(key),
+                                     key,
+                                     model::shape_str(shape),
+                                     model::shape_str(it->second.sizes())));
       continue;
     }
     it->second.copy_(source.get(key));
@@ -118,7 +131,8 @@ Adapter load_adapter(const std::string& dir_str, model::Llava& model) {
   const auto config = read_adapter_config(config_path);
   auto weights = find_file(dir, {kAdapterWeightsFile, "adapter_model.bin"});
   if (!weights) {
-    throw WeightError(fmt::format("{}: no adapter_model.safetensors or adapter_model.bin", dir_str));
+    throw WeightError(
+        fmt::format("{}: no adapter_model.safetensors or adapter_model.bin", dir_str));
   }
   auto lora_source = model::open_tensor_source(*weights);
   auto adapter = inject_lora(model, config, /*seed=*/0);
@@ -132,37 +146,48 @@ Adapter load_adapter(const std::string& dir_str, model::Llava& model) {
     auto projector_path = find_file(dir, {kProjectorFile, "non_lora_trainables.bin"});
     auto params = model->named_parameters(/*recurse=*/true);
     for (const auto& item : params) {
-      if (item.key().rfind("multi_modal_projector.", 0) == 0) targets[item.key()] = item.value();
+      if (item.key().rfind("multi_modal_projector.", 0) == 0)
+        targets[item.key()] = item.value();
     }
     std::vector<std::string> problems;
     fill(*lora_source, targets, filled, problems);
-    if (projector_path) fill(*model::open_tensor_source(*projector_path), targets, filled, problems);
+    if (projector_path)
+      fill(*model::open_tensor_source(*projector_path), targets, filled, problems);
     for (const auto& l : adapter.layers()) {
       for (char which : {'A', 'B'}) {
         const auto name = l.module + ".lora_" + std::string(1, which) + ".weight";
         if (!filled[name]) {
-          problems.push_back(fmt::format("{}: missing key \"{}\" (target of {} in {})", *weights,
-                                         adapter_key(l.module, which), config.targets_description(),
+          problems.push_back(fmt::format("{}: missing key \"{}\" (target of {} in {})",
+                                         *weights,
+                                         adapter_key(l.module, which),
+                                         config.targets_description(),
                                          config_path));
         }
       }
     }
     size_t projector_filled = 0, projector_total = 0;
     for (const auto& item : targets) {
-      if (item.first.rfind("multi_modal_projector.", 0) != 0) continue;
+      if (item.first.rfind("multi_modal_projector.", 0) != 0)
+        continue;
       ++projector_total;
-      if (filled[item.first]) ++projector_filled;
+      if (filled[item.first])
+        ++projector_filled;
     }
     if (projector_filled != 0 && projector_filled != projector_total) {
       problems.push_back(fmt::format("{}: only {} of the {} projector tensors are present",
-                                     projector_path.value_or(*weights), projector_filled,
+                                     projector_path.value_or(*weights),
+                                     projector_filled,
                                      projector_total));
     }
     if (!problems.empty()) {
-      throw WeightError(fmt::format("adapter {}: {} problem(s):\n  {}", dir_str, problems.size(),
+      throw WeightError(fmt::format("adapter {}: {} problem(s):\n  {}",
+                                    dir_str,
+                                    problems.size(),
                                     fmt::join(problems, "\n  ")));
     }
-    log_info("loaded adapter {} ({} LoRA modules{})", dir_str, adapter.layers().size(),
+    log_info("loaded adapter {} ({} LoRA modules{})",
+             dir_str,
+             adapter.layers().size(),
              projector_path ? ", projector from " + *projector_path : "");
   } catch (...) {
     adapter.unload();

@@ -3,8 +3,10 @@
 //   adapter_config.json              peft_type LORA, r, lora_alpha, target_modules, ... (minimal)
 //   adapter_model.safetensors        base_model.model.<module>.lora_{A,B}.weight, F32,
 //                                    __metadata__ {"format": "pt"}
-//   non_lora_trainables.safetensors  base_model.model.multi_modal_projector.linear_{1,2}.{weight,bias}
-//                                    (F32; the trained projector, like LLaVA's non_lora_trainables.bin)
+//   non_lora_trainables.safetensors
+//   base_model.model.multi_modal_projector.linear_{1,2}.{weight,bias}
+//                                    (F32; the trained projector, like LLaVA's
+//                                    non_lora_trainables.bin)
 // Reading also accepts adapter_model.bin (torch.save) and non_lora_trainables.bin, and any key
 // layout weight_names.h knows (original LLaVA `base_model.model.model.layers...`, llava-hf ≥ 4.52).
 #pragma once

@@ -7,9 +7,10 @@
 
 namespace motif::lora {
 namespace {
-const char* const kProjectorNames[] = {
-    "multi_modal_projector.linear_1.weight", "multi_modal_projector.linear_1.bias",
-    "multi_modal_projector.linear_2.weight", "multi_modal_projector.linear_2.bias"};
+const char* const kProjectorNames[] = {"multi_modal_projector.linear_1.weight",
+                                       "multi_modal_projector.linear_1.bias",
+                                       "multi_modal_projector.linear_2.weight",
+                                       "multi_modal_projector.linear_2.bias"};
 }  // namespace
 
 Adapter inject_lora(model::Llava& model, const LoraConfig& config, uint64_t seed) {
@@ -19,22 +20,29 @@ Adapter inject_lora(model::Llava& model, const LoraConfig& config, uint64_t seed
   // named_modules() is depth-first in registration order, so seeds are stable per module.
   for (const auto& item : model->named_modules(/*name_prefix=*/"", /*include_self=*/false)) {
     auto linear = std::dynamic_pointer_cast<model::LinearImpl>(item.value());
-    if (!linear || !config.matches(item.key())) continue;
+    if (!linear || !config.matches(item.key()))
+      continue;
     if (linear->delta() || linear->named_children().find("lora_A") != nullptr) {
-      throw ConfigError(fmt::format("{}: already has LoRA (inject_lora called twice?)", item.key()));
+      throw ConfigError(
+          fmt::format("{}: already has LoRA (inject_lora called twice?)", item.key()));
     }
-    auto delta = std::make_shared<LoraDelta>(*linear, config.r, config.scaling(),
-                                             config.lora_dropout, seed + index++);
+    auto delta = std::make_shared<LoraDelta>(
+        *linear, config.r, config.scaling(), config.lora_dropout, seed + index++);
     linear->set_delta(delta);
     layers.push_back({item.key(), model::Linear(linear), delta});
   }
   if (layers.empty()) {
-    throw ConfigError(fmt::format("LoRA target_modules {} matched no Linear of the model (names "
-                                  "look like language_model.model.layers.0.self_attn.q_proj)",
-                                  config.targets_description()));
+    throw ConfigError(
+        fmt::format("LoRA target_modules {} matched no Linear of the model (names "
+                    "look like language_model.model.layers.0.self_attn.q_proj)",
+                    config.targets_description()));
   }
-  log_info("LoRA: r={} alpha={} scaling={} on {} modules ({})", config.r, config.lora_alpha,
-           config.scaling(), layers.size(), config.targets_description());
+  log_info("LoRA: r={} alpha={} scaling={} on {} modules ({})",
+           config.r,
+           config.lora_alpha,
+           config.scaling(),
+           layers.size(),
+           config.targets_description());
   return Adapter(config, std::move(layers));
 }
 

@@ -1,12 +1,12 @@
 // Attaching LoRA to a Llava model (PEFT `inject_adapter` for LoraModel) and choosing what trains.
 #pragma once
 
-#include <ATen/core/Tensor.h>
-
 #include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include <ATen/core/Tensor.h>
 
 #include "lora/adapter.h"
 #include "lora/lora_config.h"

@@ -1,10 +1,10 @@
 #include "lora/lora_config.h"
 
-#include <fmt/format.h>
-#include <nlohmann/json.hpp>
-
 #include <cmath>
 #include <regex>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -14,25 +14,35 @@ namespace {
 using nlohmann::json;
 
 bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 // A key that must hold `expected` (or be absent / null) for this port to load the adapter.
-void reject_unless(const json& j, const std::string& path, const char* key, const json& expected,
+void reject_unless(const json& j,
+                   const std::string& path,
+                   const char* key,
+                   const json& expected,
                    const char* why) {
-  if (!j.contains(key) || j.at(key).is_null() || j.at(key) == expected) return;
-  throw ConfigError(fmt::format("{}: key \"{}\" = {} is not supported ({}); expected {}", path, key,
-                                j.at(key).dump(), why, expected.dump()));
+  if (!j.contains(key) || j.at(key).is_null() || j.at(key) == expected)
+    return;
+  throw ConfigError(fmt::format("{}: key \"{}\" = {} is not supported ({}); expected {}",
+                                path,
+                                key,
+                                j.at(key).dump(),
+                                why,
+                                expected.dump()));
 }
 
 template <typename T>
 T get_or(const json& j, const std::string& path, const char* key, T fallback) {
-  if (!j.contains(key) || j.at(key).is_null()) return fallback;
+  if (!j.contains(key) || j.at(key).is_null())
+    return fallback;
   try {
     return j.at(key).get<T>();
   } catch (const json::exception& e) {
-    throw ConfigError(fmt::format("{}: key \"{}\": wrong type ({}): {}", path, key,
-                                  j.at(key).type_name(), e.what()));
+    throw ConfigError(fmt::format(
+        "{}: key \"{}\": wrong type ({}): {}", path, key, j.at(key).type_name(), e.what()));
   }
 }
 
@@ -46,7 +56,8 @@ double LoraConfig::scaling() const {
 bool LoraConfig::matches(const std::string& name) const {
   if (!target_modules.empty()) {
     for (const auto& t : target_modules) {
-      if (name == t || ends_with(name, "." + t)) return true;
+      if (name == t || ends_with(name, "." + t))
+        return true;
     }
     return false;
   }
@@ -55,26 +66,30 @@ bool LoraConfig::matches(const std::string& name) const {
 }
 
 std::string LoraConfig::targets_description() const {
-  if (!target_modules.empty()) return fmt::format("list [{}]", fmt::join(target_modules, ", "));
+  if (!target_modules.empty())
+    return fmt::format("list [{}]", fmt::join(target_modules, ", "));
   return fmt::format("regex \"{}\"", target_regex.empty() ? kDefaultTargetRegex : target_regex);
 }
 
 void LoraConfig::validate(const std::string& where) const {
-  if (r <= 0) throw ConfigError(fmt::format("{}: r = {} must be positive", where, r));
+  if (r <= 0)
+    throw ConfigError(fmt::format("{}: r = {} must be positive", where, r));
   if (!(lora_dropout >= 0.0 && lora_dropout < 1.0)) {
     throw ConfigError(fmt::format("{}: lora_dropout = {} must be in [0, 1)", where, lora_dropout));
   }
   if (!target_modules.empty() && !target_regex.empty()) {
-    throw ConfigError(fmt::format("{}: give target_modules as a list or as a regex, not both", where));
+    throw ConfigError(
+        fmt::format("{}: give target_modules as a list or as a regex, not both", where));
   }
   if (bias != "none") {
-    throw ConfigError(fmt::format("{}: bias = \"{}\" is not supported (only \"none\")", where, bias));
+    throw ConfigError(
+        fmt::format("{}: bias = \"{}\" is not supported (only \"none\")", where, bias));
   }
   try {
     (void)std::regex(target_regex);
   } catch (const std::regex_error& e) {
-    throw ConfigError(fmt::format("{}: target_modules regex \"{}\" is invalid: {}", where,
-                                  target_regex, e.what()));
+    throw ConfigError(fmt::format(
+        "{}: target_modules regex \"{}\" is invalid: {}", where, target_regex, e.what()));
   }
 }
 
@@ -85,7 +100,8 @@ LoraConfig read_adapter_config(const std::string& path) {
   } catch (const json::parse_error& e) {
     throw ConfigError(fmt::format("{}: not valid JSON: {}", path, e.what()));
   }
-  if (!j.is_object()) throw ConfigError(fmt::format("{}: expected a JSON object", path));
+  if (!j.is_object())
+    throw ConfigError(fmt::format("{}: expected a JSON object", path));
   if (!j.contains("peft_type")) {
     throw ConfigError(fmt::format("{}: missing key \"peft_type\" (PEFT requires it)", path));
   }
@@ -96,7 +112,10 @@ LoraConfig read_adapter_config(const std::string& path) {
   reject_unless(j, path, "rank_pattern", json::object(), "per-module ranks");
   reject_unless(j, path, "alpha_pattern", json::object(), "per-module alphas");
   reject_unless(j, path, "layers_to_transform", nullptr, "layer subsets");
-  reject_unless(j, path, "modules_to_save", nullptr,
+  reject_unless(j,
+                path,
+                "modules_to_save",
+                nullptr,
                 "the projector is stored in non_lora_trainables.safetensors instead");
   reject_unless(j, path, "layer_replication", nullptr, "layer replication");
 
@@ -115,8 +134,11 @@ LoraConfig read_adapter_config(const std::string& path) {
     } else if (t.is_array()) {
       c.target_modules = get_or<std::vector<std::string>>(j, path, "target_modules", {});
     } else {
-      throw ConfigError(fmt::format("{}: key \"target_modules\": expected a string (regex) or a "
-                                    "list of names, got {}", path, t.type_name()));
+      throw ConfigError(
+          fmt::format("{}: key \"target_modules\": expected a string (regex) or a "
+                      "list of names, got {}",
+                      path,
+                      t.type_name()));
     }
   }
   c.validate(path);
@@ -144,7 +166,8 @@ std::string adapter_config_json(const LoraConfig& c) {
   if (!c.target_modules.empty()) {
     j["target_modules"] = c.target_modules;
   } else {
-    j["target_modules"] = c.target_regex.empty() ? std::string(kDefaultTargetRegex) : c.target_regex;
+    j["target_modules"] =
+        c.target_regex.empty() ? std::string(kDefaultTargetRegex) : c.target_regex;
   }
   j["modules_to_save"] = nullptr;
   return j.dump(2) + "\n";

@@ -16,9 +16,9 @@ inline constexpr const char* kDefaultTargetRegex =
     R"(.*language_model.*\.(q_proj|k_proj|v_proj|o_proj|gate_proj|up_proj|down_proj))";
 
 struct LoraConfig {
-  int64_t r = 8;               // rank
-  double lora_alpha = 8;       // scaling = alpha / r (alpha / sqrt(r) with rsLoRA)
-  double lora_dropout = 0.0;   // on the LoRA branch input, training only
+  int64_t r = 8;              // rank
+  double lora_alpha = 8;      // scaling = alpha / r (alpha / sqrt(r) with rsLoRA)
+  double lora_dropout = 0.0;  // on the LoRA branch input, training only
   bool use_rslora = false;
   // At most one of these; both empty means kDefaultTargetRegex.
   std::vector<std::string> target_modules;  // PEFT list form

@@ -1,19 +1,20 @@
 #include "lora/lora_linear.h"
 
-#include <torch/torch.h>
-
 #include <cmath>
+
+#include <torch/torch.h>
 
 #include "common/error.h"
 
 namespace motif::lora {
 
 LoraWeightImpl::LoraWeightImpl(int64_t rows, int64_t cols) {
-  weight = register_parameter("weight", at::zeros({rows, cols}, at::TensorOptions().dtype(at::kFloat)));
+  weight =
+      register_parameter("weight", at::zeros({rows, cols}, at::TensorOptions().dtype(at::kFloat)));
 }
 
-LoraDelta::LoraDelta(model::LinearImpl& base, int64_t r, double scaling, double dropout,
-                     uint64_t seed)
+LoraDelta::LoraDelta(
+    model::LinearImpl& base, int64_t r, double scaling, double dropout, uint64_t seed)
     : scaling_(scaling), dropout_(dropout) {
   MOTIF_CHECK(base.named_children().find("lora_A") == nullptr, "this Linear already has LoRA");
   a_ = base.register_module("lora_A", std::make_shared<LoraWeightImpl>(r, base.in_features));
@@ -33,7 +34,8 @@ void LoraDelta::set_training(bool on) {
 
 at::Tensor LoraDelta::forward(const at::Tensor& x) {
   auto h = x.to(at::kFloat);
-  if (dropout_ > 0.0 && is_training()) h = at::dropout(h, dropout_, /*train=*/true);
+  if (dropout_ > 0.0 && is_training())
+    h = at::dropout(h, dropout_, /*train=*/true);
   auto y = at::linear(at::linear(h, a_->weight), b_->weight) * scaling_;  // [..., r] -> [..., out]
   return y.to(x.scalar_type());
 }

@@ -5,11 +5,11 @@
 // (the lora_A module's is_training()), only on the branch input.
 #pragma once
 
-#include <ATen/core/Tensor.h>
-#include <torch/nn/module.h>
-
 #include <cstdint>
 #include <memory>
+
+#include <ATen/core/Tensor.h>
+#include <torch/nn/module.h>
 
 #include "model/linear.h"
 
@@ -33,10 +33,15 @@ class LoraDelta : public model::LinearDelta {
   at::Tensor delta_weight() const;
 
   const at::Tensor& lora_A() const { return a_->weight; }
+
   const at::Tensor& lora_B() const { return b_->weight; }
+
   double scaling() const { return scaling_; }
+
   double dropout() const { return dropout_; }
+
   void set_training(bool on);
+
   bool is_training() const { return a_->is_training(); }
 
  private:

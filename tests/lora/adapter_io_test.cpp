@@ -1,17 +1,18 @@
 // Adapter folders: byte-stable save → load → save, same logits after reload, strict loading with
 // errors that name the file and key, the projector beside the adapter.
-#include <gmock/gmock.h>
-#include <torch/torch.h>
+#include "lora/adapter_io.h"
 
 #include <algorithm>
 #include <filesystem>
-#include <functional>
 #include <fstream>
+#include <functional>
 #include <iterator>
+
+#include <gmock/gmock.h>
+#include <torch/torch.h>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
-#include "lora/adapter_io.h"
 #include "lora/inject.h"
 #include "tests/lora/lora_test_util.h"
 
@@ -76,12 +77,14 @@ TEST(AdapterIo, TrainedProjectorTravelsWithTheAdapter) {
 }
 
 // Writes a PEFT folder whose adapter_model.safetensors is the fixture's, edited by `edit`.
-std::string edited_folder(const std::string& tag,
-                          const std::function<void(std::vector<std::pair<std::string, at::Tensor>>&)>& edit) {
+std::string edited_folder(
+    const std::string& tag,
+    const std::function<void(std::vector<std::pair<std::string, at::Tensor>>&)>& edit) {
   const auto dir = test_util::peft_fixture_folder(tag);
   auto f = test_util::open_fixture("hf-tiny/lora_adapter.safetensors");
   std::vector<std::pair<std::string, at::Tensor>> tensors;
-  for (const auto& item : f->tensors()) tensors.emplace_back(item.first, f->tensor(item.first).clone());
+  for (const auto& item : f->tensors())
+    tensors.emplace_back(item.first, f->tensor(item.first).clone());
   edit(tensors);
   model::write_safetensors(dir + "/adapter_model.safetensors", tensors);
   return dir;
@@ -113,7 +116,8 @@ TEST(AdapterIo, MissingKeyNamesFileAndKey) {
 TEST(AdapterIo, WrongShapeNamesFileKeyAndShapes) {
   const auto dir = edited_folder("shape", [](auto& t) {
     for (auto& p : t) {
-      if (p.first == kKey) p.second = at::zeros({128, 4});
+      if (p.first == kKey)
+        p.second = at::zeros({128, 4});
     }
   });
   expect_load_error(dir, {dir + "/adapter_model.safetensors", kKey, "[128, 4]", "[128, 8]"});
@@ -121,7 +125,9 @@ TEST(AdapterIo, WrongShapeNamesFileKeyAndShapes) {
 
 TEST(AdapterIo, UnexpectedKeyIsAnError) {
   const std::string extra = "base_model.model.language_model.model.layers.0.mlp.nope.lora_A.weight";
-  const auto dir = edited_folder("extra", [&](auto& t) { t.emplace_back(extra, at::zeros({8, 64})); });
+  const auto dir = edited_folder("extra", [&](auto& t) {
+    t.emplace_back(extra, at::zeros({8, 64}));
+  });
   expect_load_error(dir, {"unexpected key", extra});
 }
 
@@ -141,6 +147,44 @@ TEST(AdapterIo, NoWeightsFileIsAnError) {
   const auto dir = test_util::peft_fixture_folder("noweights");
   fs::remove(dir + "/adapter_model.safetensors");
   expect_load_error(dir, {dir, "adapter_model.safetensors"});
+}
+
+}  // namespace
+}  // namespace motif::lora
+
+namespace motif::lora {
+namespace {
+
+// Legacy PEFT folders carry adapter_model.bin (torch.save of a dict of tensors); torch::pickle_save
+// writes the same zip-pickle format.
+TEST(AdapterIo, LegacyAdapterModelBinLoads) {
+  const auto dir = test_util::peft_fixture_folder("bin");
+  auto f = test_util::open_fixture("hf-tiny/lora_adapter.safetensors");
+  c10::Dict<std::string, at::Tensor> dict;
+  for (const auto& item : f->tensors()) dict.insert(item.first, f->tensor(item.first).clone());
+  const auto bytes = torch::pickle_save(c10::IValue(dict));
+  std::ofstream(dir + "/adapter_model.bin", std::ios::binary)
+      .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  fs::remove(dir + "/adapter_model.safetensors");
+  auto model = test_util::load_tiny();
+  auto adapter = load_adapter(dir, model);
+  for (const auto& [key, value] : adapter.named_parameters()) {
+    EXPECT_TRUE(torch::equal(value, f->tensor(key))) << key;
+  }
+}
+
+// Keys saved against the original LLaVA model (base_model.model.model.layers...) map onto ours.
+TEST(AdapterIo, OriginalLlavaKeyLayoutLoads) {
+  const std::string prefix = "base_model.model.language_model.model.";
+  const auto dir = edited_folder("orig", [&](auto& t) {
+    for (auto& p : t) p.first = "base_model.model.model." + p.first.substr(prefix.size());
+  });
+  auto model = test_util::load_tiny();
+  auto adapter = load_adapter(dir, model);
+  auto f = test_util::open_fixture("hf-tiny/lora_adapter.safetensors");
+  for (const auto& [key, value] : adapter.named_parameters()) {
+    EXPECT_TRUE(torch::equal(value, f->tensor(key))) << key;
+  }
 }
 
 }  // namespace

@@ -1,14 +1,15 @@
 // PEFT target matching (list = exact or "."-suffix, string = full regex), adapter_config.json
 // reading/writing and the rejection of features this port does not implement.
-#include <gmock/gmock.h>
-#include <torch/torch.h>
+#include "lora/lora_config.h"
 
 #include <fstream>
+
+#include <gmock/gmock.h>
+#include <torch/torch.h>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "lora/inject.h"
-#include "lora/lora_config.h"
 #include "tests/lora/lora_test_util.h"
 
 namespace motif::lora {
@@ -62,7 +63,8 @@ TEST(LoraConfig, InjectDefaultNeverTouchesClip) {
   auto model = test_util::load_tiny();
   auto adapter = inject_lora(model, {}, /*seed=*/0);
   EXPECT_EQ(adapter.layers().size(), 14u);
-  for (const auto& l : adapter.layers()) EXPECT_EQ(l.module.rfind("language_model.", 0), 0u) << l.module;
+  for (const auto& l : adapter.layers())
+    EXPECT_EQ(l.module.rfind("language_model.", 0), 0u) << l.module;
   adapter.unload();
   LoraConfig list;
   list.target_modules = {"q_proj"};

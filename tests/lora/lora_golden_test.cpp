@@ -15,8 +15,10 @@ using test_util::real_rows;
 
 struct LoraGolden : ::testing::Test {
   model::Llava model = test_util::load_tiny();
-  std::shared_ptr<model::SafetensorsFile> gold = test_util::open_fixture("hf-tiny/golden_lora.safetensors");
-  at::Tensor mask = test_util::open_fixture("hf-tiny/golden.safetensors")->tensor("merged_attention_mask");
+  std::shared_ptr<model::SafetensorsFile> gold =
+      test_util::open_fixture("hf-tiny/golden_lora.safetensors");
+  at::Tensor mask =
+      test_util::open_fixture("hf-tiny/golden.safetensors")->tensor("merged_attention_mask");
   model::LlavaInputs in = test_util::tiny_inputs();
 };
 
@@ -28,8 +30,10 @@ TEST_F(LoraGolden, LogitsLossAndGradientsMatchPeft) {
   ASSERT_EQ(named.size(), 28u + 4u);
   auto out = model->forward(in, {});
   EXPECT_TRUE(torch::equal(out.merged.attention_mask, mask));
-  EXPECT_TRUE(test::all_close("logits", real_rows(out.logits.detach(), mask),
-                              real_rows(gold->tensor("logits"), mask), 1e-4));
+  EXPECT_TRUE(test::all_close("logits",
+                              real_rows(out.logits.detach(), mask),
+                              real_rows(gold->tensor("logits"), mask),
+                              1e-4));
   EXPECT_TRUE(test::rel_close("loss", out.loss.detach(), gold->tensor("loss"), 1e-4));
   out.loss.backward();
   for (const auto& [name, p] : named) {
@@ -46,10 +50,8 @@ TEST_P(LoraAdamW, OneStepMatchesTorchAdamW) {
   auto named = named_trainable_parameters(model, adapter);
   std::vector<at::Tensor> params;
   for (auto& item : named) params.push_back(item.second);
-  torch::optim::AdamW opt(params, torch::optim::AdamWOptions(1e-3)
-                                      .betas({0.9, 0.999})
-                                      .eps(1e-8)
-                                      .weight_decay(wd));
+  torch::optim::AdamW opt(
+      params, torch::optim::AdamWOptions(1e-3).betas({0.9, 0.999}).eps(1e-8).weight_decay(wd));
   opt.zero_grad();
   model->forward(in, {}).loss.backward();
   opt.step();
@@ -58,6 +60,7 @@ TEST_P(LoraAdamW, OneStepMatchesTorchAdamW) {
     EXPECT_TRUE(test::all_close(prefix + name, p.detach(), gold->tensor(prefix + name), 1e-6));
   }
 }
+
 INSTANTIATE_TEST_SUITE_P(WeightDecay, LoraAdamW, ::testing::Values(0.0, 0.01));
 
 TEST_F(LoraGolden, FreshInjectionWithZeroBEqualsBaseExactly) {
@@ -99,21 +102,28 @@ TEST_F(LoraGolden, MergedEqualsUnmerged) {
   EXPECT_TRUE(adapter.merged());
   EXPECT_FALSE(torch::equal(*q, w0));
   auto merged = model->forward(in, {}).logits;
-  EXPECT_TRUE(test::all_close("merged logits", real_rows(merged, mask), real_rows(unmerged, mask), 1e-5));
+  EXPECT_TRUE(
+      test::all_close("merged logits", real_rows(merged, mask), real_rows(unmerged, mask), 1e-5));
   adapter.merge();  // idempotent
-  EXPECT_TRUE(test::all_close("merged twice", real_rows(model->forward(in, {}).logits, mask),
-                              real_rows(unmerged, mask), 1e-5));
+  EXPECT_TRUE(test::all_close("merged twice",
+                              real_rows(model->forward(in, {}).logits, mask),
+                              real_rows(unmerged, mask),
+                              1e-5));
   adapter.unmerge();
   EXPECT_FALSE(adapter.merged());
   EXPECT_TRUE(test::all_close("unmerged W", *q, w0, 1e-6));
-  EXPECT_TRUE(test::all_close("unmerged logits", real_rows(model->forward(in, {}).logits, mask),
-                              real_rows(unmerged, mask), 1e-5));
+  EXPECT_TRUE(test::all_close("unmerged logits",
+                              real_rows(model->forward(in, {}).logits, mask),
+                              real_rows(unmerged, mask),
+                              1e-5));
   adapter.merge_and_unload();
   for (const auto& item : model->named_parameters()) {
     EXPECT_EQ(item.key().find("lora_"), std::string::npos) << item.key();
   }
-  EXPECT_TRUE(test::all_close("unloaded logits", real_rows(model->forward(in, {}).logits, mask),
-                              real_rows(unmerged, mask), 1e-5));
+  EXPECT_TRUE(test::all_close("unloaded logits",
+                              real_rows(model->forward(in, {}).logits, mask),
+                              real_rows(unmerged, mask),
+                              1e-5));
 }
 
 TEST_F(LoraGolden, OnlyLoraAndProjectorRequireGrad) {
@@ -130,18 +140,22 @@ TEST_F(LoraGolden, OnlyLoraAndProjectorRequireGrad) {
     trainable += item.value().requires_grad() ? 1 : 0;
   }
   EXPECT_EQ(trainable, params.size());
-  EXPECT_NE(model->named_parameters().find("language_model.model.layers.0.self_attn.q_proj.lora_A.weight"),
+  EXPECT_NE(model->named_parameters().find(
+                "language_model.model.layers.0.self_attn.q_proj.lora_A.weight"),
             nullptr);
 }
 
 TEST_F(LoraGolden, Bf16BaseKeepsFp32LoraAndMatchesLoosely) {
   auto bf16 = test_util::load_tiny(at::kBFloat16);
   auto adapter = load_adapter(test_util::peft_fixture_folder("bf16"), bf16);
-  for (const auto& item : adapter.named_parameters()) EXPECT_EQ(item.second.scalar_type(), at::kFloat);
+  for (const auto& item : adapter.named_parameters())
+    EXPECT_EQ(item.second.scalar_type(), at::kFloat);
   at::NoGradGuard no_grad;
   auto out = bf16->forward(in, {});
-  EXPECT_TRUE(test::all_close("bf16 logits", real_rows(out.logits.to(at::kFloat), mask),
-                              real_rows(gold->tensor("logits"), mask), 0.5));
+  EXPECT_TRUE(test::all_close("bf16 logits",
+                              real_rows(out.logits.to(at::kFloat), mask),
+                              real_rows(gold->tensor("logits"), mask),
+                              0.5));
 }
 
 TEST_F(LoraGolden, DropoutOnlyInTraining) {

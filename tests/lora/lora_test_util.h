@@ -1,11 +1,11 @@
 // Shared by the LoRA tests: the tiny fixture model, its inputs, and the PEFT adapter folder.
 #pragma once
 
-#include <torch/torch.h>
-
 #include <filesystem>
 #include <memory>
 #include <string>
+
+#include <torch/torch.h>
 
 #include "lora/adapter.h"
 #include "model/config.h"
@@ -20,7 +20,9 @@ namespace motif::lora::test_util {
 inline model::Llava load_tiny(c10::ScalarType dtype = at::kFloat) {
   auto config = model::load_hf_config(test::fixture("hf-tiny/config.json"));
   model::Llava m(config, at::TensorOptions().dtype(dtype));
-  model::load_weights(*m, config, *model::open_tensor_source(test::fixture("hf-tiny/model.safetensors")),
+  model::load_weights(*m,
+                      config,
+                      *model::open_tensor_source(test::fixture("hf-tiny/model.safetensors")),
                       {dtype, {}});
   m->eval();
   return m;
@@ -32,8 +34,11 @@ inline std::shared_ptr<model::SafetensorsFile> open_fixture(const std::string& r
 
 inline model::LlavaInputs tiny_inputs() {
   auto f = open_fixture("hf-tiny/inputs.safetensors");
-  return {f->tensor("input_ids"), f->tensor("attention_mask"), f->tensor("labels"),
-          f->tensor("pixel_values"), {}};
+  return {f->tensor("input_ids"),
+          f->tensor("attention_mask"),
+          f->tensor("labels"),
+          f->tensor("pixel_values"),
+          {}};
 }
 
 // A PEFT folder built from the fixture: adapter_config.json + adapter_model.safetensors (the
@@ -43,7 +48,8 @@ inline std::string peft_fixture_folder(const std::string& tag) {
   const auto dir = test::temp_dir(tag) + "/peft";
   fs::create_directories(dir);
   fs::copy_file(test::fixture("hf-tiny/adapter_config.json"), dir + "/adapter_config.json");
-  fs::copy_file(test::fixture("hf-tiny/lora_adapter.safetensors"), dir + "/adapter_model.safetensors");
+  fs::copy_file(test::fixture("hf-tiny/lora_adapter.safetensors"),
+                dir + "/adapter_model.safetensors");
   return dir;
 }
 
