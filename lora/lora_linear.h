@@ -25,7 +25,7 @@ class LoraWeightImpl : public torch::nn::Module {
 class LoraDelta : public model::LinearDelta {
  public:
   // Registers lora_A / lora_B as children of `base` (which must not have them yet).
-  // A ~ kaiming_uniform(a=√5) = U(−1/√in, 1/√in) drawn from `generator_seed`; B = 0.
+  // A ~ kaiming_uniform(a=√5) = U(−1/√in, 1/√in) drawn from `seed`; B = 0.
   LoraDelta(model::LinearImpl& base, int64_t r, double scaling, double dropout, uint64_t seed);
 
   at::Tensor forward(const at::Tensor& x) override;  // x [..., in] -> [..., out] in x's dtype
