@@ -29,6 +29,7 @@ void register_all(CLI::App& app) {
   add(app, register_build_shards);
   add(app, register_shards);
   add(app, register_render);
+  add(app, register_merge);
 }
 
 void run_selected(CLI::App& app) {

@@ -25,5 +25,6 @@ Action register_synth(CLI::App& app);
 Action register_build_shards(CLI::App& app);
 Action register_shards(CLI::App& app);
 Action register_render(CLI::App& app);
+Action register_merge(CLI::App& app);
 
 }  // namespace motif::cli

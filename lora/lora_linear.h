@@ -5,11 +5,11 @@
 // (the lora_A module's is_training()), only on the branch input.
 #pragma once
 
-#include <ATen/core/Tensor.h>
-#include <torch/nn/module.h>
-
 #include <cstdint>
 #include <memory>
+
+#include <ATen/core/Tensor.h>
+#include <torch/nn/module.h>
 
 #include "model/linear.h"
 
@@ -25,7 +25,7 @@ class LoraWeightImpl : public torch::nn::Module {
 class LoraDelta : public model::LinearDelta {
  public:
   // Registers lora_A / lora_B as children of `base` (which must not have them yet).
-  // A ~ kaiming_uniform(a=√5) = U(−1/√in, 1/√in) drawn from `generator_seed`; B = 0.
+  // A ~ kaiming_uniform(a=√5) = U(−1/√in, 1/√in) drawn from `seed`; B = 0.
   LoraDelta(model::LinearImpl& base, int64_t r, double scaling, double dropout, uint64_t seed);
 
   at::Tensor forward(const at::Tensor& x) override;  // x [..., in] -> [..., out] in x's dtype
@@ -33,10 +33,15 @@ class LoraDelta : public model::LinearDelta {
   at::Tensor delta_weight() const;
 
   const at::Tensor& lora_A() const { return a_->weight; }
+
   const at::Tensor& lora_B() const { return b_->weight; }
+
   double scaling() const { return scaling_; }
+
   double dropout() const { return dropout_; }
+
   void set_training(bool on);
+
   bool is_training() const { return a_->is_training(); }
 
  private:

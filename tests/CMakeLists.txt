@@ -32,3 +32,8 @@ set_source_files_properties(${MOTIF_METRICS_TEST_SRCS} PROPERTIES SKIP_PRECOMPIL
 motif_test(metrics_tests
   SRCS ${MOTIF_METRICS_TEST_SRCS}
   DEPS motif_train_metrics)
+
+motif_test(lora_tests
+  SRCS lora/lora_config_test.cpp lora/lora_golden_test.cpp lora/adapter_io_test.cpp
+       lora/cli_lora_test.cpp
+  DEPS motif_lora motif_model)
