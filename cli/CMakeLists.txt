@@ -9,3 +9,7 @@ target_link_libraries(motif PRIVATE motif_train motif_lora motif_model motif_dat
                       CLI11::CLI11 motif_warnings)
 motif_use_pch(motif)
 set_source_files_properties(${MOTIF_DATASET_CLI_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+# tcmalloc: fresh fp32 matmul outputs are slow under glibc malloc here (first-touch page faults,
+# ~20% of a training step measured with perf); --no-as-needed keeps it although no symbol is named.
+find_library(TCMALLOC_MINIMAL NAMES tcmalloc_minimal libtcmalloc_minimal.so.4 REQUIRED)
+target_link_libraries(motif PRIVATE -Wl,--no-as-needed ${TCMALLOC_MINIMAL} -Wl,--as-needed)

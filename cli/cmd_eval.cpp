@@ -1,5 +1,7 @@
 // motif eval --run RUN | --model M --adapter A [--tokenizer T]  --shards DIR --split val|test
 //            [--threshold T] [--out DIR]
+#include <fmt/format.h>
+
 #include <cstdio>
 
 #include "cli/commands.h"
@@ -27,6 +29,12 @@ Action register_eval(CLI::App& app) {
     std::printf("%s\n", train::metrics_markdown(table).c_str());
     std::printf("reports: %s/%s.{md,csv,json}, %s/pr_%s.png\n", req->out_dir.c_str(), req->split.c_str(),
                 req->out_dir.c_str(), req->split.c_str());
+    // One machine-readable line (scripts/demo.sh reads it); n/a when undefined.
+    const auto& sc = table.overall.scores;
+    auto v = [](const std::optional<double>& x) { return x ? fmt::format("{:.3f}", *x) : std::string("n/a"); };
+    std::printf("summary: split %s precision %s recall %s f1 %s n %lld\n", req->split.c_str(),
+                v(sc.precision).c_str(), v(sc.recall).c_str(), v(sc.f1).c_str(),
+                static_cast<long long>(table.overall.counts.n()));
   };
 }
 

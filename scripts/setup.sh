@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 
 PACKAGES=(
   build-essential cmake ninja-build pkg-config ca-certificates
-  libtorch-dev libopenblas0-pthread libtcmalloc-minimal4 libgloo-dev
+  libtorch-dev libopenblas0-pthread libtcmalloc-minimal4 libgoogle-perftools-dev libgloo-dev
   libsentencepiece-dev sentencepiece
   libopencv-dev libeigen3-dev libhdf5-dev hdf5-tools
   libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev

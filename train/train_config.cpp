@@ -34,6 +34,9 @@ void TrainConfig::validate() const {
   need(train.grad_accum > 0, "train.grad_accum", "must be positive");
   need(train.epochs > 0 || train.max_steps > 0, "train.epochs", "give epochs > 0 or max_steps > 0");
   need(train.loss == "answer" || train.loss == "llava", "train.loss", "expected answer or llava");
+  need(train.positive_weight > 0, "train.positive_weight", "must be positive");
+  need(train.positive_weight == 1.0 || train.loss == "answer", "train.positive_weight",
+       "only applies to the answer loss");
   need(eval.metric == "f1" || eval.metric == "precision" || eval.metric == "recall" || eval.metric == "accuracy",
        "eval.metric", "expected f1, precision, recall or accuracy");
   need(checkpoint.keep_last >= 1, "checkpoint.keep_last", "must be >= 1");
@@ -112,6 +115,7 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
     r.get("bf16", c.train.bf16);
     r.get("gradient_checkpointing", c.train.gradient_checkpointing);
     r.get("loss", c.train.loss);
+    r.get("positive_weight", c.train.positive_weight);
     r.get("log_every", c.train.log_every);
     r.reject_unknown();
   }
@@ -190,7 +194,7 @@ std::string to_yaml(const TrainConfig& c) {
     << YAML::Key << "seed" << YAML::Value << c.train.seed << YAML::Key << "threads" << YAML::Value
     << c.train.threads << YAML::Key << "bf16" << YAML::Value << c.train.bf16 << YAML::Key
     << "gradient_checkpointing" << YAML::Value << c.train.gradient_checkpointing << YAML::Key << "loss"
-    << YAML::Value << c.train.loss << YAML::Key << "log_every" << YAML::Value << c.train.log_every
+    << YAML::Value << c.train.loss << YAML::Key << "positive_weight" << YAML::Value << c.train.positive_weight << YAML::Key << "log_every" << YAML::Value << c.train.log_every
     << YAML::EndMap;
   e << YAML::Key << "eval" << YAML::Value << YAML::BeginMap << YAML::Key << "every_steps" << YAML::Value
     << c.eval.every_steps << YAML::Key << "split" << YAML::Value << c.eval.split << YAML::Key << "metric"

@@ -70,6 +70,7 @@ struct TrainSection {
   bool bf16 = false;            // bf16 autocast for frozen weights, fp32 master LoRA
   bool gradient_checkpointing = false;
   std::string loss = "answer";  // answer: CE on the digit; llava: "▁", digit, </s>
+  double positive_weight = 1.0; // answer loss weight of positive pairs (1: MotIF's plain mean)
   int64_t log_every = 10;
 };
 

@@ -100,11 +100,7 @@ class Trainer {
       for (int64_t micro = 0; micro < cfg().train.grad_accum; ++micro) {
         auto examples = next_examples(cfg().train.batch_size);
         auto batch = session_.builder->build(examples);
-        model::ForwardOptions opts;
-        opts.full_logits = false;
-        opts.checkpoint_layers = cfg().train.gradient_checkpointing;
-        auto out = session_.model->forward(batch.inputs, opts);
-        auto loss = out.loss / static_cast<double>(cfg().train.grad_accum);
+        auto loss = batch_loss(batch) / static_cast<double>(cfg().train.grad_accum);
         loss.backward();
         loss_value += loss.item<double>();
       }
@@ -172,6 +168,25 @@ class Trainer {
     }
     MOTIF_CHECK(!groups.empty(), "nothing to train: check lora.enabled and trainable.*");
     optimizer_ = std::make_unique<torch::optim::AdamW>(std::move(groups), torch::optim::AdamWOptions(cfg().optim.lr));
+  }
+
+  // Answer loss: CE over the full vocabulary at the position predicting the digit, optionally
+  // weighting positives; llava loss: the model's shifted mean over "▁", digit and </s>.
+  at::Tensor batch_loss(const Batch& batch) {
+    model::ForwardOptions opts;
+    opts.full_logits = false;
+    opts.checkpoint_layers = cfg().train.gradient_checkpointing;
+    if (cfg().train.loss == "llava") return session_.model->forward(batch.inputs, opts).loss;
+    model::LlavaInputs in = batch.inputs;
+    in.labels = at::Tensor();
+    opts.logit_positions = batch.answer_positions.unsqueeze(1);
+    auto logits = session_.model->forward(in, opts).logits.squeeze(1).to(at::kFloat);   // (B, V)
+    auto targets = at::where(batch.answer_labels == 1, session_.builder->digit_id(1),
+                             session_.builder->digit_id(0));
+    auto per_sample = at::cross_entropy_loss(logits, targets, {}, at::Reduction::None);
+    if (cfg().train.positive_weight == 1.0) return per_sample.mean();
+    auto weights = at::where(batch.answer_labels == 1, cfg().train.positive_weight, 1.0).to(at::kFloat);
+    return (per_sample * weights).sum() / weights.sum();
   }
 
   void set_learning_rates() {
