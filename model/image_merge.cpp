@@ -23,6 +23,8 @@ MergedInputs merge_image_features(const at::Tensor& input_ids, const at::Tensor&
   const auto is_image = (ids_cpu == opt.image_token_index) | (ids_cpu == -200);
   // Embed the text ids (image ids replaced by 0; their rows are never used).
   auto text_embeds = embed(input_ids.masked_fill(is_image, 0));           // (B, L, D)
+  // Frozen bf16 embeddings beside an fp32 (trainable) projector: splice in the features' dtype.
+  if (image_features.defined()) text_embeds = text_embeds.to(image_features.scalar_type());
   if (opt.pad_token_id >= 0) {
     text_embeds = text_embeds.masked_fill((input_ids == opt.pad_token_id).unsqueeze(-1), 0.0);
   }

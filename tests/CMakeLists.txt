@@ -35,5 +35,5 @@ motif_test(metrics_tests
 
 motif_test(lora_tests
   SRCS lora/lora_config_test.cpp lora/lora_golden_test.cpp lora/adapter_io_test.cpp
-       lora/cli_lora_test.cpp
+       lora/cli_lora_test.cpp lora/gradient_checkpoint_test.cpp
   DEPS motif_lora motif_model)

@@ -76,6 +76,13 @@ void select_trainable(Session& s) {
     item.value().set_requires_grad(true);
     s.trainable.emplace_back(n, item.value());
   }
+  if (s.config.train.bf16) {
+    // bf16 for everything frozen (oneDNN bf16 GEMMs); trainable tensors stay fp32 masters.
+    at::NoGradGuard no_grad;
+    for (auto& p : s.model->parameters()) {
+      if (!p.requires_grad() && p.scalar_type() == at::kFloat) p.set_data(p.to(at::kBFloat16));
+    }
+  }
 }
 
 }  // namespace motif::train

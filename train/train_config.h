@@ -67,7 +67,7 @@ struct TrainSection {
   int64_t max_steps = 0;        // > 0 overrides epochs
   uint64_t seed = 0;
   int64_t threads = 0;          // 0: all cores
-  bool bf16 = false;            // bf16 autocast for frozen weights, fp32 master LoRA
+  bool bf16 = false;            // frozen weights cast to bf16 (oneDNN GEMMs); trainables stay fp32
   bool gradient_checkpointing = false;
   std::string loss = "answer";  // answer: CE on the digit; llava: "▁", digit, </s>
   double positive_weight = 1.0; // answer loss weight of positive pairs (1: MotIF's plain mean)
