@@ -37,3 +37,7 @@ motif_test(lora_tests
   SRCS lora/lora_config_test.cpp lora/lora_golden_test.cpp lora/adapter_io_test.cpp
        lora/cli_lora_test.cpp
   DEPS motif_lora motif_model)
+
+motif_test(train_tests
+  SRCS train/schedule_test.cpp train/train_config_test.cpp train/trainer_test.cpp
+  DEPS motif_train)

@@ -1,0 +1,154 @@
+// load_train_config: strict keys and types with file:line:col, --set overrides, the YAML round trip
+// of the resolved config, and `motif train` exiting 2 on a config error.
+#include <fmt/format.h>
+#include <gmock/gmock.h>
+
+#include <fstream>
+#include <string>
+
+#include "common/error.h"
+#include "tests/support/test_support.h"
+#include "train/train_config.h"
+
+namespace motif::train {
+namespace {
+using ::testing::HasSubstr;
+
+// A valid config; every test appends or edits a line or two. Line numbers below count from 1.
+constexpr const char* kBase =
+    "model: {preset: tiny, init_seed: 1}\n"             // 1
+    "tokenizer: tok.model\n"                              // 2
+    "optim:\n"                                            // 3
+    "  lr: 1.0e-3\n"                                      // 4
+    "  projector_lr: 1.0e-3\n"                            // 5
+    "data: {shards: shards}\n"                            // 6
+    "train:\n"                                            // 7
+    "  batch_size: 8\n"                                   // 8
+    "  max_steps: 30\n"                                   // 9
+    "  seed: 3\n"                                         // 10
+    "checkpoint: {every_steps: 10, keep_last: 2}\n";      // 11
+
+struct TrainConfigTest : ::testing::Test {
+  std::string dir = test::temp_dir("train_config");
+
+  std::string write(const std::string& name, const std::string& text) {
+    const auto path = dir + "/" + name;
+    std::ofstream(path) << text;
+    return path;
+  }
+  // The ConfigError message of loading `path`; fails the test when it loads.
+  std::string error_of(const std::string& path, const std::vector<std::string>& overrides = {}) {
+    try {
+      load_train_config(path, overrides);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    ADD_FAILURE() << path << " loaded without an error";
+    return "";
+  }
+};
+
+TEST_F(TrainConfigTest, BaseConfigLoads) {
+  const auto c = load_train_config(write("ok.yaml", kBase));
+  EXPECT_EQ(c.model.preset, "tiny");
+  EXPECT_EQ(c.train.max_steps, 30);
+  EXPECT_EQ(c.train.seed, 3u);
+  EXPECT_EQ(c.checkpoint.every_steps, 10);
+  EXPECT_EQ(c.checkpoint.keep_last, 2);
+  EXPECT_DOUBLE_EQ(c.optim.lr, 1e-3);
+}
+
+TEST_F(TrainConfigTest, UnknownKeyNamesFileLineColumnAndDottedKey) {
+  const auto path = write("unknown.yaml", std::string(kBase) + "train2: 1\n");
+  EXPECT_THAT(error_of(path), HasSubstr(path + ":12:1: train2: unknown key"));
+
+  // Nested: line 9 "  max_steps: 30" becomes "  max_stepz: 30" (column 3).
+  std::string text = kBase;
+  text.replace(text.find("max_steps"), 9, "max_stepz");
+  const auto nested = write("nested.yaml", text);
+  const auto msg = error_of(nested);
+  EXPECT_THAT(msg, HasSubstr(nested + ":9:3"));
+  EXPECT_THAT(msg, HasSubstr("train.max_stepz"));
+  EXPECT_THAT(msg, HasSubstr("unknown key"));
+}
+
+TEST_F(TrainConfigTest, WrongTypeNamesKeyAndExpectedType) {
+  std::string text = kBase;
+  text.replace(text.find("lr: 1.0e-3"), 10, "lr: fast");
+  const auto path = write("type.yaml", text);
+  const auto msg = error_of(path);
+  EXPECT_THAT(msg, HasSubstr(path + ":4:7"));
+  EXPECT_THAT(msg, HasSubstr("optim.lr"));
+  EXPECT_THAT(msg, HasSubstr("expected a number"));
+  EXPECT_THAT(msg, HasSubstr("\"fast\""));
+  // The same mistake via --set is reported with the key too.
+  EXPECT_THAT(error_of(write("ok.yaml", kBase), {"train.max_steps=many"}),
+              HasSubstr("train.max_steps: expected an integer"));
+}
+
+TEST_F(TrainConfigTest, SetOverridesAreApplied) {
+  const auto path = write("ok.yaml", kBase);
+  const auto c = load_train_config(path, {"train.max_steps=7", "train.seed=11", "checkpoint.every_steps=4",
+                                          "optim.lr=0.5", "schedule.name=constant", "output.dir=/tmp/x"});
+  EXPECT_EQ(c.train.max_steps, 7);
+  EXPECT_EQ(c.train.seed, 11u);
+  EXPECT_EQ(c.checkpoint.every_steps, 4);
+  EXPECT_DOUBLE_EQ(c.optim.lr, 0.5);
+  EXPECT_EQ(c.schedule.name, "constant");
+  EXPECT_EQ(c.output_dir, "/tmp/x");
+  // Untouched keys keep the file's values.
+  EXPECT_EQ(c.train.batch_size, 8);
+  EXPECT_EQ(c.checkpoint.keep_last, 2);
+  // An override of an unknown key is as strict as the file.
+  EXPECT_THAT(error_of(path, {"train.max_stepz=7"}), HasSubstr("train.max_stepz: unknown key"));
+  EXPECT_THAT(error_of(path, {"train.max_steps"}), HasSubstr("expected key.sub=value"));
+}
+
+TEST_F(TrainConfigTest, ResolvedYamlReloadsToTheSameValues) {
+  const auto a = load_train_config(write("ok.yaml", kBase),
+                                   {"train.max_steps=7", "lora.target_modules=[q_proj, v_proj]",
+                                    "optim.weight_decay=0.25", "train.bf16=true"});
+  const auto yaml = to_yaml(a);
+  const auto b = load_train_config(write("resolved.yaml", yaml));
+  EXPECT_EQ(to_yaml(b), yaml);
+  EXPECT_EQ(b.train.max_steps, 7);
+  EXPECT_EQ(b.train.seed, 3u);
+  EXPECT_EQ(b.lora.target_modules, (std::vector<std::string>{"q_proj", "v_proj"}));
+  EXPECT_DOUBLE_EQ(b.optim.weight_decay, 0.25);
+  EXPECT_DOUBLE_EQ(b.optim.lr, 1e-3);
+  EXPECT_TRUE(b.train.bf16);
+  EXPECT_EQ(b.lora.target_regex, a.lora.target_regex);
+  EXPECT_DOUBLE_EQ(b.optim.eps, a.optim.eps);
+}
+
+TEST_F(TrainConfigTest, YamlSyntaxErrorNamesFileAndLine) {
+  // Line 5 has a second ':' in a plain scalar mapping value.
+  std::string text = kBase;
+  text.replace(text.find("  projector_lr: 1.0e-3"), 22, "  projector_lr: a: b");
+  const auto path = write("syntax.yaml", text);
+  EXPECT_THAT(error_of(path), HasSubstr(path + ":5:"));
+  EXPECT_THAT(error_of(dir + "/missing.yaml"), HasSubstr(dir + "/missing.yaml: cannot open"));
+}
+
+TEST_F(TrainConfigTest, MotifTrainExitsTwoOnConfigError) {
+  std::string text = kBase;
+  text.replace(text.find("max_steps"), 9, "max_stepz");
+  const auto path = write("bad.yaml", text);
+  std::string log;
+  EXPECT_EQ(test::run_command(fmt::format("{} train --config {} --out {}/run", test::motif_binary(), path, dir),
+                              &log),
+            2)
+      << log;
+  EXPECT_THAT(log, HasSubstr("train.max_stepz"));
+  EXPECT_THAT(log, HasSubstr(path + ":9:3"));
+  // --set errors too.
+  EXPECT_EQ(test::run_command(fmt::format("{} train --config {} --set optim.lr=fast --out {}/run2",
+                                          test::motif_binary(), write("ok.yaml", kBase), dir),
+                              &log),
+            2)
+      << log;
+  EXPECT_THAT(log, HasSubstr("optim.lr: expected a number"));
+}
+
+}  // namespace
+}  // namespace motif::train

@@ -1,0 +1,245 @@
+// `motif train` end to end on the tiny model: the loss falls, a run killed with SIGKILL resumes to
+// byte-identical adapters, keep-last-N checkpoint rotation, refusing to overwrite a run, and a
+// non-finite loss stopping the run with the step and the last good checkpoint.
+//
+// The shards are built once per test binary (Shards::path(), on first use) by running `motif synth`
+// and `motif build-shards` into a temp dir.
+#include <fmt/format.h>
+#include <gmock/gmock.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tests/support/test_support.h"
+#include "train/train_config.h"
+
+namespace motif::train {
+namespace {
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+std::string repo_root() {
+  // tests/fixtures/hf-tiny -> repository root
+  return fs::path(test::fixture("hf-tiny")).parent_path().parent_path().parent_path().string();
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Shards for every test of this binary, built on first use by running the motif binary.
+struct Shards {
+  static const std::string& path() {
+    static const std::string shards = build();
+    return shards;
+  }
+  static std::string build() {
+    const auto dir = test::temp_dir("trainer_shards");
+    const auto synth = dir + "/synth";
+    std::string log;
+    if (test::run_command(fmt::format("{} synth --out {} --human 20 --robot 20 --seed 1", test::motif_binary(),
+                                      synth),
+                          &log) != 0) {
+      ADD_FAILURE() << "motif synth failed:\n" << log;
+      return "";
+    }
+    if (test::run_command(fmt::format("{} build-shards --manifest {}/manifest.json --root {} --out {}/shards "
+                                      "--representation traj --negatives 10 --image-size 28",
+                                      test::motif_binary(), synth, synth, dir),
+                          &log) != 0) {
+      ADD_FAILURE() << "motif build-shards failed:\n" << log;
+      return "";
+    }
+    return dir + "/shards";
+  }
+};
+
+struct TrainerTest : ::testing::Test {
+  std::string dir = test::temp_dir("trainer");
+
+  void SetUp() override { ASSERT_FALSE(Shards::path().empty()) << "no shards to train on"; }
+
+  // `motif train` on configs/tiny.yaml with the test's shards and tokenizer, plus `extra`.
+  static std::string train_command(const std::string& run, const std::string& extra) {
+    return fmt::format("{} train --config {}/configs/tiny.yaml --set tokenizer={} --set data.shards={} "
+                       "--set train.threads=1 --set eval.max_items=16 --out {} {}",
+                       test::motif_binary(), repo_root(), test::fixture("hf-tiny/tokenizer/tokenizer.model"),
+                       Shards::path(), run, extra);
+  }
+
+  // Losses of RUN/metrics.jsonl in file order (lines with "loss").
+  static std::vector<double> losses(const std::string& run) {
+    std::vector<double> out;
+    std::ifstream in(run + "/metrics.jsonl");
+    std::string line;
+    while (std::getline(in, line)) {
+      const auto j = nlohmann::json::parse(line);
+      if (j.contains("loss")) out.push_back(j.at("loss").get<double>());
+    }
+    return out;
+  }
+
+  static std::vector<std::string> checkpoint_names(const std::string& run) {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(run + "/checkpoints")) names.push_back(e.path().filename().string());
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+};
+
+double mean(const std::vector<double>& v, size_t from, size_t to) {
+  double s = 0;
+  for (size_t i = from; i < to; ++i) s += v[i];
+  return s / static_cast<double>(to - from);
+}
+
+TEST_F(TrainerTest, LossFalls) {
+  const auto run = dir + "/run";
+  std::string log;
+  ASSERT_EQ(test::run_command(train_command(run, "--set train.max_steps=40 --set train.batch_size=8 "
+                                                 "--set optim.lr=1e-3 --set optim.projector_lr=1e-3 "
+                                                 "--set checkpoint.every_steps=0"),
+                              &log),
+            0)
+      << log;
+  const auto l = losses(run);
+  ASSERT_EQ(l.size(), 40u) << read_file(run + "/metrics.jsonl");
+  const double first = mean(l, 0, 5), last = mean(l, l.size() - 10, l.size());
+  EXPECT_LT(last, 0.5 * first) << "first 5 steps: " << first << ", last 10 steps: " << last;
+  EXPECT_TRUE(fs::exists(run + "/adapter/adapter_model.safetensors"));
+  EXPECT_TRUE(fs::exists(run + "/adapter/adapter_config.json"));
+}
+
+// Run A: 24 steps uninterrupted. Run B: same config, SIGKILLed once step-0000008 is on disk, then
+// `motif train --resume`. The final adapters must be byte-identical.
+TEST_F(TrainerTest, KilledRunResumesToIdenticalAdapter) {
+  const auto run_a = dir + "/a", run_b = dir + "/b";
+  const std::string args = "--set train.max_steps=24 --set checkpoint.every_steps=8 --set checkpoint.keep_last=3";
+  std::string log;
+  ASSERT_EQ(test::run_command(train_command(run_a, args), &log), 0) << log;
+
+  const auto b_log = dir + "/b.log";
+  const std::string cmd = "exec " + train_command(run_b, args) + " > " + b_log + " 2>&1";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  const auto marker = run_b + "/checkpoints/step-0000008/state.json";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  int status = 0;
+  bool exited = false;
+  while (!fs::exists(marker) && std::chrono::steady_clock::now() < deadline) {
+    if (::waitpid(pid, &status, WNOHANG) == pid) {
+      exited = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  if (!exited) {
+    ::kill(pid, SIGKILL);
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  }
+  ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
+      << "run B was not killed mid-run (exited: " << exited << ")\n"
+      << read_file(b_log);
+  ASSERT_TRUE(fs::exists(marker)) << read_file(b_log);
+  ASSERT_FALSE(fs::exists(run_b + "/adapter")) << "run B finished before the kill";
+  ASSERT_FALSE(fs::exists(run_b + "/checkpoints/step-0000016")) << "the kill landed too late";
+
+  ASSERT_EQ(test::run_command(fmt::format("{} train --resume {}", test::motif_binary(), run_b), &log), 0) << log;
+  EXPECT_THAT(log, HasSubstr("resumed"));
+  for (const auto* file : {"adapter/adapter_model.safetensors", "adapter/non_lora_trainables.safetensors",
+                           "trainable.safetensors", "checkpoints/step-0000024/optimizer.pt"}) {
+    const auto a = read_file(run_a + "/" + file), b = read_file(run_b + "/" + file);
+    ASSERT_FALSE(a.empty()) << file;
+    EXPECT_TRUE(a == b) << file << " differs between the uninterrupted and the resumed run";
+  }
+  // The losses of the steps after the resume point match the uninterrupted run's.
+  const auto la = losses(run_a), lb = losses(run_b);
+  ASSERT_EQ(la.size(), 24u);
+  ASSERT_GE(lb.size(), 24u);
+  for (size_t i = 0; i < 16; ++i) {
+    EXPECT_EQ(la[la.size() - 16 + i], lb[lb.size() - 16 + i]) << "step " << 9 + i;
+  }
+  for (const auto& name : checkpoint_names(run_b)) EXPECT_EQ(name.find(".tmp"), std::string::npos) << name;
+}
+
+TEST_F(TrainerTest, KeepsLastNCheckpointsAndRefusesToOverwriteARun) {
+  const auto run = dir + "/run";
+  std::string log;
+  ASSERT_EQ(test::run_command(train_command(run, "--set train.max_steps=12 --set checkpoint.every_steps=4 "
+                                                 "--set checkpoint.keep_last=2 --set train.seed=5"),
+                              &log),
+            0)
+      << log;
+  EXPECT_EQ(checkpoint_names(run), (std::vector<std::string>{"step-0000008", "step-0000012"}));
+  for (const auto* f : {"trainable.safetensors", "optimizer.pt", "state.json"}) {
+    EXPECT_TRUE(fs::exists(run + "/checkpoints/step-0000012/" + f)) << f;
+  }
+  const auto state = nlohmann::json::parse(read_file(run + "/checkpoints/step-0000012/state.json"));
+  EXPECT_EQ(state.at("step").get<int64_t>(), 12);
+
+  // The resolved config is in the run folder and reloads to what was run.
+  const auto saved = load_train_config(run + "/config.yaml");
+  EXPECT_EQ(saved.train.max_steps, 12);
+  EXPECT_EQ(saved.train.seed, 5u);
+  EXPECT_EQ(saved.checkpoint.every_steps, 4);
+  EXPECT_EQ(saved.checkpoint.keep_last, 2);
+  EXPECT_EQ(saved.data.shards, Shards::path());
+  EXPECT_EQ(saved.output_dir, run);
+  const auto expected = load_train_config(
+      repo_root() + "/configs/tiny.yaml",
+      {"tokenizer=" + test::fixture("hf-tiny/tokenizer/tokenizer.model"), "data.shards=" + Shards::path(),
+       "train.threads=1", "eval.max_items=16", "train.max_steps=12", "checkpoint.every_steps=4",
+       "checkpoint.keep_last=2", "train.seed=5", "output.dir=" + run});
+  EXPECT_EQ(to_yaml(saved), to_yaml(expected));
+
+  // A second run into the same folder is refused, pointing at --resume; the run is untouched.
+  const auto before = read_file(run + "/adapter/adapter_model.safetensors");
+  EXPECT_NE(test::run_command(train_command(run, "--set train.max_steps=12"), &log), 0) << log;
+  EXPECT_THAT(log, HasSubstr("already holds a run"));
+  EXPECT_THAT(log, HasSubstr("--resume " + run));
+  EXPECT_TRUE(read_file(run + "/adapter/adapter_model.safetensors") == before);
+  EXPECT_EQ(checkpoint_names(run), (std::vector<std::string>{"step-0000008", "step-0000012"}));
+}
+
+TEST_F(TrainerTest, NonFiniteLossStopsWithStepAndLastGoodCheckpoint) {
+  const auto run = dir + "/run";
+  std::string log;
+  const int rc = test::run_command(train_command(run, "--set train.max_steps=20 --set optim.lr=1e30 "
+                                                      "--set optim.projector_lr=1e30 --set schedule.name=constant "
+                                                      "--set schedule.warmup_ratio=0 --set checkpoint.every_steps=1 "
+                                                      "--set checkpoint.keep_last=1"),
+                                   &log);
+  EXPECT_NE(rc, 0) << log;
+  EXPECT_FALSE(fs::exists(run + "/adapter")) << log;
+  // Steps 1..k-1 were logged with a finite loss; step k is the one that blew up.
+  const auto l = losses(run);
+  ASSERT_FALSE(l.empty()) << log;
+  ASSERT_LT(l.size(), 20u) << log;
+  for (double v : l) EXPECT_TRUE(std::isfinite(v));
+  const auto bad_step = l.size() + 1;
+  const auto good = fmt::format("{}/checkpoints/step-{:07}", run, l.size());
+  EXPECT_THAT(log, HasSubstr(fmt::format("step {}: loss is", bad_step)));
+  EXPECT_THAT(log, HasSubstr("last good checkpoint is " + good));
+  EXPECT_TRUE(fs::exists(good + "/state.json"));
+}
+
+}  // namespace
+}  // namespace motif::train
