@@ -125,7 +125,8 @@ TEST_F(TrainerTest, LossFalls) {
 }
 
 // Run A: 24 steps uninterrupted. Run B: same config, SIGKILLed once step-0000008 is on disk, then
-// `motif train --resume`. The final adapters must be byte-identical.
+// `motif train --resume`. The final adapters, trainable tensors and the last checkpoint's tensors
+// (which include the CPU RNG state) must be byte-identical.
 TEST_F(TrainerTest, KilledRunResumesToIdenticalAdapter) {
   const auto run_a = dir + "/a", run_b = dir + "/b";
   const std::string args = "--set train.max_steps=24 --set checkpoint.every_steps=8 --set checkpoint.keep_last=3";
@@ -165,11 +166,13 @@ TEST_F(TrainerTest, KilledRunResumesToIdenticalAdapter) {
   ASSERT_EQ(test::run_command(fmt::format("{} train --resume {}", test::motif_binary(), run_b), &log), 0) << log;
   EXPECT_THAT(log, HasSubstr("resumed"));
   for (const auto* file : {"adapter/adapter_model.safetensors", "adapter/non_lora_trainables.safetensors",
-                           "trainable.safetensors", "checkpoints/step-0000024/optimizer.pt"}) {
+                           "trainable.safetensors", "checkpoints/step-0000024/trainable.safetensors"}) {
     const auto a = read_file(run_a + "/" + file), b = read_file(run_b + "/" + file);
     ASSERT_FALSE(a.empty()) << file;
     EXPECT_TRUE(a == b) << file << " differs between the uninterrupted and the resumed run";
   }
+  // (optimizer.pt is not compared byte for byte: LibTorch keys its state by TensorImpl address, which
+  // differs between processes. Wrong Adam moments after the resume would change the adapters.)
   // The losses of the steps after the resume point match the uninterrupted run's.
   const auto la = losses(run_a), lb = losses(run_b);
   ASSERT_EQ(la.size(), 24u);
