@@ -9,7 +9,7 @@ model: {preset: demo, init_seed: 1}
 tokenizer: tests/fixtures/hf-tiny/tokenizer/tokenizer.model
 lora: {r: 8, alpha: 16, dropout: 0.05}
 trainable: {projector: true, vision_tower: true, language_model: true}
-optim: {lr: 3.0e-3, projector_lr: 3.0e-3, weight_decay: 0.0, max_grad_norm: 1.0}
+optim: {lr: 1.0e-3, projector_lr: 1.0e-3, weight_decay: 0.0, max_grad_norm: 1.0}
 schedule: {name: cosine, warmup_ratio: 0.03}
 data: {shards: out/demo/shards, train_split: train, val_split: val}
 train: {batch_size: 16, grad_accum: 1, epochs: 1, max_steps: 600, seed: 0, threads: 1, loss: answer,
