@@ -18,4 +18,8 @@ std::string read_text_file(const std::string& path);
 // Replace directory `dir` by `tmp_dir` (which must exist): rename old away, rename new in, remove old.
 void replace_directory(const std::string& tmp_dir, const std::string& dir);
 
+// Creates an empty "<dir>.tmp.<pid>", calls fill(tmp) and swaps it in for `dir`; on throw the
+// temporary folder is removed and `dir` is left as it was.
+void write_directory_atomically(const std::string& dir, const std::function<void(const std::string&)>& fill);
+
 }  // namespace motif

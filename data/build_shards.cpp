@@ -95,9 +95,6 @@ BuildShardsSummary build_shards(const BuildShardsOptions& o) {
   for (const auto& [key, texts] : pool_text) pools.emplace(key, NegativePool(texts));
 
   const fs::path out = fs::absolute(o.out).lexically_normal();
-  const std::string tmp = fmt::format("{}.tmp.{}", out.string(), ::getpid());
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
   RenderOptions ro;
   ro.image_size = o.image_size;
   ro.max_video_frames = o.max_video_frames;
@@ -111,7 +108,7 @@ BuildShardsSummary build_shards(const BuildShardsOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   auto last_report = t0;
   int short_count = 0;
-  try {
+  write_directory_atomically(out.string(), [&](const std::string& tmp) {
     std::unique_ptr<ShardWriter> w;
     std::string w_split, w_name;
     std::map<std::string, int> next_index;
@@ -170,12 +167,7 @@ BuildShardsSummary build_shards(const BuildShardsOptions& o) {
                             {"shards", shards},
                             {"skipped", skipped}};
     write_text_atomically((fs::path(tmp) / "index.json").string(), index.dump(2) + "\n");
-    replace_directory(tmp, out.string());
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove_all(tmp, ignored);
-    throw;
-  }
+  });
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log_info("build-shards: {} demos ({} skipped), {} pairs, {} shards in {:.1f} s ({:.1f} demos/s) -> {}",
            s.demos, s.skipped, s.pairs, s.shards, s.seconds, s.demos / std::max(s.seconds, 1e-9),

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "common/error.h"
+#include "data/splitmix.h"
 #include "data/build_shards.h"
 #include "data/shard_reader.h"
 
@@ -20,12 +21,7 @@ struct PairStream::ShardIndex {
 
 namespace {
 
-uint64_t mix(uint64_t x) {  // splitmix64 finaliser
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
+uint64_t mix(uint64_t x) { return splitmix64(x); }
 
 // Portable draws (std::uniform_int_distribution differs between standard libraries).
 template <typename T>

@@ -15,6 +15,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/log.h"
+#include "data/splitmix.h"
 #include "data/manifest.h"
 #include "data/synth_motions.h"
 #include "data/synth_render.h"
@@ -26,12 +27,7 @@ using synth::catalogue;
 
 namespace {
 
-uint64_t mix(uint64_t x) {  // splitmix64 finaliser
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
+uint64_t mix(uint64_t x) { return splitmix64(x); }
 
 // Split per demo index: a seeded permutation puts the first test_n in test, next val_n in val.
 std::vector<std::string> assign_splits(int n, uint64_t seed, const SynthOptions& o) {
@@ -151,14 +147,11 @@ SynthSummary synthesize(const SynthOptions& o) {
     throw ConfigError(fmt::format("synth: {} exists and is not a synth output; refusing to replace it",
                                   out.string()));
   }
-  const std::string tmp = fmt::format("{}.tmp.{}", out.string(), ::getpid());
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
   const auto t0 = std::chrono::steady_clock::now();
   auto last_report = t0;
   SynthSummary s;
   std::vector<Demo> demos;
-  try {
+  write_directory_atomically(out.string(), [&](const std::string& tmp) {
     for (const std::string agent : {"human", "robot"}) {
       const int n = agent == "human" ? o.human : o.robot;
       const auto splits = assign_splits(n, mix(o.seed + (agent == "robot" ? 7 : 3)), o);
@@ -192,12 +185,7 @@ SynthSummary synthesize(const SynthOptions& o) {
                            {"video_format", o.video_format},
                            {"splits", {{"train", s.train}, {"val", s.val}, {"test", s.test}}}};
     write_text_atomically((fs::path(tmp) / "synth.json").string(), info.dump(2) + "\n");
-    replace_directory(tmp, out.string());
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove_all(tmp, ignored);
-    throw;
-  }
+  });
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log_info("synth: {} demos (train {}, val {}, test {}) in {:.1f} s ({:.1f} demos/s) -> {}", s.demos,
            s.train, s.val, s.test, s.seconds, s.demos / std::max(s.seconds, 1e-9), out.string());

@@ -103,10 +103,7 @@ void fill(const model::TensorSource& source,
 }  // namespace
 
 void save_adapter(const std::string& dir, const Adapter& adapter, model::Llava& model) {
-  const std::string tmp = fmt::format("{}.tmp.{}", dir, ::getpid());
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
-  try {
+  write_directory_atomically(dir, [&](const std::string& tmp) {
     std::vector<std::pair<std::string, at::Tensor>> lora;
     for (auto& item : adapter.named_parameters()) {
       lora.emplace_back(item.first, item.second.detach().to(at::kFloat).contiguous());
@@ -114,12 +111,7 @@ void save_adapter(const std::string& dir, const Adapter& adapter, model::Llava& 
     write_text_atomically(tmp + "/" + kAdapterConfigFile, adapter_config_json(adapter.config()));
     model::write_safetensors(tmp + "/" + kAdapterWeightsFile, lora);
     model::write_safetensors(tmp + "/" + kProjectorFile, projector_tensors(model));
-    replace_directory(tmp, dir);
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove_all(tmp, ignored);
-    throw;
-  }
+  });
 }
 
 Adapter load_adapter(const std::string& dir_str, model::Llava& model) {

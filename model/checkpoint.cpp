@@ -2,8 +2,6 @@
 
 #include <torch/torch.h>
 
-#include <unistd.h>
-
 #include <filesystem>
 
 #include "common/atomic_file.h"
@@ -37,22 +35,14 @@ LoadedModel load_model(const ModelSpec& spec) {
 
 void save_checkpoint(Llava& model, const LlavaConfig& config, const std::string& dir,
                      c10::ScalarType dtype, const std::map<std::string, std::string>& metadata) {
-  const std::string tmp = fmt::format("{}.tmp.{}", dir, ::getpid());
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
-  try {
+  write_directory_atomically(dir, [&](const std::string& tmp) {
     std::vector<std::pair<std::string, at::Tensor>> tensors;
     for (const auto& item : model->named_parameters(/*recurse=*/true)) {
       tensors.emplace_back(item.key(), item.value().detach().to(dtype));
     }
     write_safetensors(tmp + "/model.safetensors", tensors, metadata);
     write_text_atomically(tmp + "/config.json", to_hf_config_json(config));
-    replace_directory(tmp, dir);
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove_all(tmp, ignored);
-    throw;
-  }
+  });
 }
 
 ParamCounts count_parameters(Llava& model) {
