@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "model/safetensors.h"
 #include "tests/support/test_support.h"
 #include "train/train_config.h"
 
@@ -242,6 +243,23 @@ TEST_F(TrainerTest, NonFiniteLossStopsWithStepAndLastGoodCheckpoint) {
   EXPECT_THAT(log, HasSubstr(fmt::format("step {}: loss is", bad_step)));
   EXPECT_THAT(log, HasSubstr("last good checkpoint is " + good));
   EXPECT_TRUE(fs::exists(good + "/state.json"));
+}
+
+// train.bf16: frozen weights run in bf16 (oneDNN GEMMs) while the trainable LoRA and projector
+// tensors stay fp32 masters; the adapter written is fp32 and the loss still falls.
+TEST_F(TrainerTest, Bf16FrozenWeightsKeepFp32MastersAndLearn) {
+  const auto run = dir + "/bf16";
+  std::string log;
+  ASSERT_EQ(test::run_command(train_command(run, "--set train.bf16=true --set train.max_steps=40 "
+                                                 "--set checkpoint.every_steps=0"),
+                              &log),
+            0)
+      << log;
+  const auto l = losses(run);
+  ASSERT_EQ(l.size(), 40u);
+  EXPECT_LT(mean(l, l.size() - 10, l.size()), 0.5 * mean(l, 0, 5));
+  auto adapter = model::SafetensorsFile::open(run + "/adapter/adapter_model.safetensors");
+  for (const auto& [name, info] : adapter->tensors()) EXPECT_EQ(info.dtype, "F32") << name;
 }
 
 }  // namespace
