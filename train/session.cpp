@@ -4,6 +4,7 @@
 
 #include "common/error.h"
 #include "common/log.h"
+#include "common/runtime.h"
 #include "lora/adapter_io.h"
 #include "lora/inject.h"
 #include "model/checkpoint.h"
@@ -97,6 +98,7 @@ Session open_run(const std::string& run_dir, bool best) {
     throw DataError(fmt::format("{}: no adapter (adapter_config.json) — has the run finished?", adapter_dir));
   }
   config.lora.enabled = has_adapter;
+  if (config.train.threads > 0) configure_threads(static_cast<int>(config.train.threads));
   Session s = open_session(config, has_adapter ? adapter_dir : "");
   const auto trained = run_dir + "/trainable.safetensors";
   if (std::filesystem::exists(trained)) {
