@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "data/model_embedders.h"
 #include "data/build_shards.h"
 
 namespace motif::cli {
@@ -37,9 +38,24 @@ Action register_build_shards(CLI::App& app) {
                   "MotIF-1K files: task category (default: from the task instruction)");
   cmd->add_option("--split", o->defaults.split, "split for entries that have none")
       ->capture_default_str();
-  return [o, agent, category] {
+  struct Embed {
+    std::string model, config, tokenizer;
+  };
+  auto embed = std::make_shared<Embed>();
+  cmd->add_option("--embed-model", embed->model,
+                  "LLaVA weights: storyboard keyframes from its CLIP tower, negatives by its token "
+                  "embeddings (default: pixel embedding, TF-IDF)");
+  cmd->add_option("--embed-config", embed->config, "config for --embed-model (default: beside it)");
+  cmd->add_option("--embed-tokenizer", embed->tokenizer,
+                  "tokenizer.model for the text embeddings (without it: TF-IDF negatives)");
+  return [o, agent, category, embed] {
     if (!agent->empty()) o->defaults.agent = *agent;
     if (!category->empty()) o->defaults.category = *category;
+    if (!embed->model.empty()) {
+      auto e = data::load_model_embedders(embed->model, embed->config, embed->tokenizer);
+      o->frame_embedder = e.frames;
+      o->text_embedder = e.texts;
+    }
     data::build_shards(*o);
   };
 }

@@ -92,17 +92,27 @@ BuildShardsSummary build_shards(const BuildShardsOptions& o) {
   std::map<std::string, std::vector<std::string>> pool_text;
   for (const auto& d : demos) pool_text[o.negative_pool == "all" ? "" : d.split].push_back(d.motion);
   std::map<std::string, NegativePool> pools;
-  for (const auto& [key, texts] : pool_text) pools.emplace(key, NegativePool(texts));
+  for (const auto& [key, texts] : pool_text) {
+    if (!o.text_embedder) {
+      pools.emplace(key, NegativePool(texts));
+      continue;
+    }
+    // NegativePool wants rows aligned with its deduplicated, sorted descriptions.
+    const auto distinct = NegativePool(texts).descriptions();
+    pools.emplace(key, NegativePool(distinct, o.text_embedder(distinct)));
+  }
 
   const fs::path out = fs::absolute(o.out).lexically_normal();
   RenderOptions ro;
   ro.image_size = o.image_size;
   ro.max_video_frames = o.max_video_frames;
+  if (o.frame_embedder) ro.embed = o.frame_embedder;
   ShardHeader header;
   header.representation = rep.name();
   header.image_size = o.image_size;
   header.negatives = o.negatives;
   header.created_by = "motif build-shards";
+  if (o.text_embedder) header.text_similarity = "llm-token-embedding-mean-cosine";
   BuildShardsSummary s;
   nlohmann::json shards = nlohmann::json::array(), skipped = nlohmann::json::array();
   const auto t0 = std::chrono::steady_clock::now();

@@ -6,6 +6,10 @@
 //   index.json         schema version, representation, options, shards with counts, skipped demos
 #pragma once
 
+#include "data/frame_embedding.h"
+#include "data/text_similarity.h"
+
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -25,6 +29,11 @@ struct BuildShardsOptions {
   bool strict = false;                  // unreadable demos are errors instead of skipped
   int max_video_frames = 64;
   ManifestDefaults defaults;            // for MotIF-1K files
+  // Optional model-based embeddings (data/model_embedders.h, `--embed-model`): storyboard
+  // keyframes from the frozen CLIP tower instead of the pixel embedding, and negatives ranked by
+  // mean-pooled LLM token embeddings instead of TF-IDF. Empty: the documented defaults.
+  FrameEmbedder frame_embedder;
+  std::function<TextEmbeddings(const std::vector<std::string>&)> text_embedder;
 };
 
 struct BuildShardsSummary {

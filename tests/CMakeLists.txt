@@ -14,6 +14,7 @@ motif_test(model_tests
 
 motif_test(data_tests
   SRCS data/tokenizer_test.cpp data/prompt_test.cpp data/image_preprocess_test.cpp data/cli_data_test.cpp
+       data/model_embedders_test.cpp
   DEPS motif_data motif_model nlohmann_json::nlohmann_json)
 set(MOTIF_DATASET_TEST_SRCS
   data/representation_test.cpp
