@@ -12,8 +12,8 @@ trainable: {projector: true, vision_tower: true, language_model: true}
 optim: {lr: 1.0e-3, projector_lr: 1.0e-3, weight_decay: 0.0, max_grad_norm: 1.0}
 schedule: {name: cosine, warmup_ratio: 0.03}
 data: {shards: out/demo/shards, train_split: train, val_split: val}
-train: {batch_size: 16, grad_accum: 1, epochs: 1, max_steps: 600, seed: 0, threads: 1, loss: answer,
-        positive_weight: 10, log_every: 25}
-eval: {every_steps: 200, split: val, metric: f1, batch_size: 64}
-checkpoint: {every_steps: 200, keep_last: 1}
+train: {batch_size: 16, grad_accum: 1, epochs: 1, max_steps: 1200, seed: 0, threads: 1, loss: answer,
+        positive_weight: 10, log_every: 50}
+eval: {every_steps: 400, split: val, metric: f1, batch_size: 64}
+checkpoint: {every_steps: 400, keep_last: 1}
 output: {dir: out/demo/run}

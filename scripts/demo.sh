@@ -8,8 +8,8 @@ cd "$(dirname "$0")/.."
 scripts/setup.sh
 MOTIF=build/cli/motif
 OUT=${MOTIF_OUT:-out/demo}
-HUMAN=${MOTIF_DEMO_HUMAN:-150}
-ROBOT=${MOTIF_DEMO_ROBOT:-150}
+HUMAN=${MOTIF_DEMO_HUMAN:-300}
+ROBOT=${MOTIF_DEMO_ROBOT:-300}
 rm -rf "$OUT"
 mkdir -p "$OUT"
 $MOTIF synth --out "$OUT/data" --human "$HUMAN" --robot "$ROBOT" --seed 1
