@@ -45,6 +45,7 @@ class Trainer {
     configure_threads(static_cast<int>(session_.config.train.threads));
     at::manual_seed(session_.config.train.seed);
     select_trainable(session_);
+    for (auto& [name, t] : session_.trainable) trainable_tensors_.push_back(t);
     build_optimizer();
     data::PairStreamOptions so;
     so.split = cfg().data.train_split;
@@ -105,15 +106,14 @@ class Trainer {
         loss_value += loss.item<double>();
       }
       if (!std::isfinite(loss_value)) {
+        const auto last_good = latest_checkpoint();
         throw Error(fmt::format("step {}: loss is {}; stopping. The last good checkpoint is {}", step_ + 1,
-                                loss_value, latest_checkpoint().empty() ? "none" : latest_checkpoint()));
+                                loss_value, last_good.empty() ? "none" : last_good));
       }
-      double grad_norm = 0.0;
-      std::vector<at::Tensor> params;
-      for (auto& [n, t] : session_.trainable) params.push_back(t);
-      grad_norm = cfg().optim.max_grad_norm > 0
-                      ? torch::nn::utils::clip_grad_norm_(params, cfg().optim.max_grad_norm)
-                      : 0.0;
+      const double grad_norm =
+          cfg().optim.max_grad_norm > 0
+              ? torch::nn::utils::clip_grad_norm_(trainable_tensors_, cfg().optim.max_grad_norm)
+              : 0.0;
       optimizer_->step();
       optimizer_->zero_grad();
       ++step_;
@@ -254,47 +254,42 @@ class Trainer {
   void save_checkpoint() {
     const auto root = run_dir_ + "/checkpoints";
     fs::create_directories(root);
-    const auto dir = fmt::format("{}/step-{:07}", root, step_);
-    const auto tmp = dir + ".tmp";
-    fs::remove_all(tmp);
-    fs::create_directories(tmp);
-    write_trainable(tmp + "/trainable.safetensors", true);
-    torch::serialize::OutputArchive archive;
-    optimizer_->save(archive);
-    archive.save_to(tmp + "/optimizer.pt");
-    nlohmann::json state{{"step", step_}, {"epoch", epoch_}, {"total_steps", total_steps_},
-                         {"stream", nlohmann::json::parse(stream_->state().to_json())},
-                         {"best_metric", best_metric_ ? nlohmann::json(*best_metric_) : nlohmann::json()}};
-    write_text_atomically(tmp + "/state.json", state.dump(2) + "\n");
-    replace_directory(tmp, dir);
-    // keep-last-N
-    std::vector<std::string> all;
-    for (const auto& e : fs::directory_iterator(root)) {
-      const auto name = e.path().filename().string();
-      if (name.rfind("step-", 0) == 0 && name.find(".tmp") == std::string::npos) all.push_back(e.path().string());
-    }
-    std::sort(all.begin(), all.end());
-    while (static_cast<int64_t>(all.size()) > cfg().checkpoint.keep_last) {
-      fs::remove_all(all.front());
-      all.erase(all.begin());
-    }
+    write_directory_atomically(fmt::format("{}/step-{:07}", root, step_), [&](const std::string& tmp) {
+      write_trainable(tmp + "/trainable.safetensors", true);
+      torch::serialize::OutputArchive archive;
+      optimizer_->save(archive);
+      archive.save_to(tmp + "/optimizer.pt");
+      nlohmann::json state{{"step", step_}, {"epoch", epoch_}, {"total_steps", total_steps_},
+                           {"stream", nlohmann::json::parse(stream_->state().to_json())},
+                           {"best_metric", best_metric_ ? nlohmann::json(*best_metric_) : nlohmann::json()}};
+      write_text_atomically(tmp + "/state.json", state.dump(2) + "\n");
+    });
+    auto all = checkpoints();  // keep-last-N
+    for (size_t i = 0; i + static_cast<size_t>(cfg().checkpoint.keep_last) < all.size(); ++i) fs::remove_all(all[i]);
   }
 
-  std::string latest_checkpoint() const {
+  // Complete checkpoint folders (step-NNNNNNN with a state.json), oldest first.
+  std::vector<std::string> checkpoints() const {
     const auto root = run_dir_ + "/checkpoints";
-    if (!fs::exists(root)) return "";
-    std::string best;
+    std::vector<std::string> out;
+    if (!fs::exists(root)) return out;
     for (const auto& e : fs::directory_iterator(root)) {
       const auto name = e.path().filename().string();
       if (name.rfind("step-", 0) != 0 || name.find(".tmp") != std::string::npos) continue;
-      if (!fs::exists(e.path() / "state.json")) continue;
-      if (e.path().string() > best) best = e.path().string();
+      if (fs::exists(e.path() / "state.json")) out.push_back(e.path().string());
     }
-    return best;
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
+  std::string latest_checkpoint() const {
+    const auto all = checkpoints();
+    return all.empty() ? "" : all.back();
   }
 
   Session session_;
   std::string run_dir_;
+  std::vector<at::Tensor> trainable_tensors_;  // session_.trainable's tensors, for clipping
   std::unique_ptr<torch::optim::AdamW> optimizer_;
   std::vector<double> base_lrs_;
   std::unique_ptr<data::PairStream> stream_;

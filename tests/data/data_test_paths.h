@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 
+#include "data/tokenizer.h"
 #include "tests/support/test_support.h"
 
 namespace motif::test {
@@ -18,5 +19,15 @@ inline std::string llama_tokenizer_path() {
 
 inline const char* kFetchTokenizerHint =
     "---> HINT: run scripts/fetch_llama_tokenizer.sh to fetch the LLaMA tokenizer";
+
+// The real tokenizer, or nullptr after recording a test failure with the fetch hint.
+inline std::shared_ptr<data::Tokenizer> load_llama_tokenizer() {
+  const std::string path = llama_tokenizer_path();
+  if (!std::filesystem::exists(path)) {
+    ADD_FAILURE() << "missing real tokenizer " << path << "\n" << kFetchTokenizerHint;
+    return nullptr;
+  }
+  return data::Tokenizer::load(path);
+}
 
 }  // namespace motif::test

@@ -35,14 +35,7 @@ const std::vector<int64_t> kSpecMotifIds = {
     278,   10884, 6139,  470,   451,   29973, 14657, 278,   1234,  408,   29871, 29896, 470,
     29871, 29900, 29889, 319,   1799,  9047,  13566, 29901, 29871, 29896, 2};
 
-std::shared_ptr<Tokenizer> load_llama() {
-  const std::string path = test::llama_tokenizer_path();
-  if (!std::filesystem::exists(path)) {
-    ADD_FAILURE() << "missing real tokenizer " << path << "\n" << test::kFetchTokenizerHint;
-    return nullptr;
-  }
-  return Tokenizer::load(path);
-}
+std::shared_ptr<Tokenizer> load_llama() { return test::load_llama_tokenizer(); }
 
 SystemPrompt system_by_name(const std::string& name) {
   if (name == "brief_curious_human")

@@ -21,14 +21,7 @@ namespace {
 using ::testing::ElementsAreArray;
 using ::testing::HasSubstr;
 
-std::shared_ptr<Tokenizer> load_llama() {
-  const std::string path = test::llama_tokenizer_path();
-  if (!std::filesystem::exists(path)) {
-    ADD_FAILURE() << "missing real tokenizer " << path << "\n" << test::kFetchTokenizerHint;
-    return nullptr;
-  }
-  return Tokenizer::load(path);
-}
+std::shared_ptr<Tokenizer> load_llama() { return test::load_llama_tokenizer(); }
 
 nlohmann::json golden() {
   std::ifstream in(test::fixture("hf-tiny/tokenizer_golden.json"));
