@@ -1,5 +1,5 @@
 # Commands that touch no tensors compile without the torch precompiled header.
-set(MOTIF_DATASET_CLI_SRCS cmd_synth.cpp cmd_build_shards.cpp cmd_shards.cpp cmd_render.cpp)
+set(MOTIF_DATASET_CLI_SRCS cmd_synth.cpp cmd_build_shards.cpp cmd_shards.cpp cmd_render.cpp cmd_bench.cpp)
 add_executable(motif
   main.cpp commands.cpp model_options.cpp forward_runner.cpp detector_options.cpp
   cmd_inspect.cpp cmd_forward.cpp cmd_convert.cpp cmd_merge.cpp cmd_tokenize.cpp cmd_preprocess.cpp

@@ -21,6 +21,8 @@ Action register_eval(CLI::App& app) {
   cmd->add_option("--threshold", *threshold, "decide 1 when P(1) >= T (default: argmax)");
   cmd->add_option("--out", req->out_dir, "report folder (default: RUN/eval or ./eval)");
   cmd->add_option("--max-items", req->max_items, "evaluate at most this many pairs");
+  cmd->add_flag("--shared-prefix,!--no-shared-prefix", req->shared_prefix,
+                "score each demo's pairs as one shared-prefix group (default; same scores, faster)");
   return [det, req, threshold] {
     auto session = open_detector(*det);
     if (*threshold >= 0) req->threshold = *threshold;

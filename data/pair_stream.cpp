@@ -77,6 +77,7 @@ PairStream::PairStream(const std::string& dir, PairStreamOptions options)
       if (!o.split.empty() && sp[static_cast<size_t>(i)] != o.split) continue;
       idx->images.push_back(i);
       total_items_ += o.mode == StreamMode::kGroups ? 1 : r.pairs_of(i);
+      total_pairs_ += r.pairs_of(i);
     }
     index_.push_back(std::move(idx));
   }

@@ -99,6 +99,7 @@ class PairStream {
 
   int64_t size() const { return static_cast<int64_t>(order_.size()); }  // items per epoch, this rank
   int64_t total_items() const { return total_items_; }                  // all ranks, after split filter
+  int64_t total_pairs() const { return total_pairs_; }                  // pairs in those items
   const ShardHeader& header() const { return header_; }
   const std::vector<std::string>& shards() const { return paths_; }
 
@@ -121,6 +122,7 @@ class PairStream {
   std::vector<std::string> paths_;
   std::vector<std::shared_ptr<ShardIndex>> index_;
   int64_t total_items_ = 0;
+  int64_t total_pairs_ = 0;
   std::string fingerprint_;
 
   int epoch_ = 0;

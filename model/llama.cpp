@@ -4,6 +4,7 @@
 
 #include <limits>
 
+#include "common/error.h"
 #include "model/gradient_checkpoint.h"
 #include "model/rotary.h"
 
@@ -15,6 +16,13 @@ LlamaAttentionImpl::LlamaAttentionImpl(const LlamaConfig& c, const at::TensorOpt
   k_proj = register_module("k_proj", Linear(c.hidden_size, n_kv_heads * head_dim, false, o));
   v_proj = register_module("v_proj", Linear(c.hidden_size, n_kv_heads * head_dim, false, o));
   o_proj = register_module("o_proj", Linear(n_heads * head_dim, c.hidden_size, false, o));
+}
+
+LayerKV LlamaAttentionImpl::keys_values(const at::Tensor& h, const at::Tensor& cos, const at::Tensor& sin) {
+  const int64_t batch = h.size(0), seq_len = h.size(1);
+  auto k = k_proj->forward(h).view({batch, seq_len, n_kv_heads, head_dim}).transpose(1, 2);
+  auto v = v_proj->forward(h).view({batch, seq_len, n_kv_heads, head_dim}).transpose(1, 2);
+  return {apply_rope(k, cos, sin), v};
 }
 
 at::Tensor LlamaAttentionImpl::forward(const at::Tensor& h, const at::Tensor& cos,
@@ -90,12 +98,27 @@ at::Tensor LlamaModelImpl::forward(const at::Tensor& inputs_embeds, const at::Te
   auto h = inputs_embeds;
   for (size_t i = 0; i < layer_list.size(); ++i) {
     const LayerKV* prefix = opts.prefix != nullptr ? &(*opts.prefix)[i] : nullptr;
+    LayerKV per_row;  // the prefix rows each batch row continues (gradients scatter back)
+    if (prefix != nullptr && opts.prefix_rows.defined()) {
+      per_row = {prefix->k.index_select(0, opts.prefix_rows), prefix->v.index_select(0, opts.prefix_rows)};
+      prefix = &per_row;
+    }
     LayerKV* kv_out = opts.kv_out != nullptr ? &(*opts.kv_out)[i] : nullptr;
     auto& layer = layer_list[i];
-    if (opts.checkpoint_layers && kv_out == nullptr && at::GradMode::is_enabled()) {
+    if (opts.kv_only && i + 1 == layer_list.size()) {
+      MOTIF_CHECK(kv_out != nullptr, "DecoderOptions.kv_only needs kv_out");
+      *kv_out = layer->self_attn->keys_values(layer->input_layernorm->forward(h), cos, sin);
+      return {};
+    }
+    // Checkpointing recomputes from x alone, so a prefix that needs gradients is never checkpointed.
+    const bool prefix_needs_grad = prefix != nullptr && (prefix->k.requires_grad() || prefix->v.requires_grad());
+    if (opts.checkpoint_layers && kv_out == nullptr && !prefix_needs_grad && at::GradMode::is_enabled()) {
+      // The recomputation runs in backward, after this loop: keep the prefix by value.
+      const bool has_prefix = prefix != nullptr;
+      const LayerKV kv = has_prefix ? *prefix : LayerKV{};
       h = checkpointed(
-          [layer, cos = cos, sin = sin, mask, prefix](const at::Tensor& x) mutable {
-            return layer->forward(x, cos, sin, mask, prefix, nullptr);
+          [layer, cos = cos, sin = sin, mask, has_prefix, kv](const at::Tensor& x) mutable {
+            return layer->forward(x, cos, sin, mask, has_prefix ? &kv : nullptr, nullptr);
           },
           h);
     } else {
@@ -117,7 +140,8 @@ at::Tensor LlamaForCausalLMImpl::embed(const at::Tensor& ids) const {
   return at::embedding(model->embed_tokens_weight, ids);
 }
 
-at::Tensor causal_mask(const at::Tensor& attention_mask, int64_t prefix_len, c10::ScalarType dtype) {
+at::Tensor causal_mask(const at::Tensor& attention_mask, int64_t prefix_len, c10::ScalarType dtype,
+                       const at::Tensor& prefix_mask) {
   const int64_t batch = attention_mask.size(0), seq_len = attention_mask.size(1);
   const auto opts = at::TensorOptions().dtype(at::kBool);
   // allowed[b, i, j] for the segment: j <= i and key j is not padding.
@@ -125,7 +149,10 @@ at::Tensor causal_mask(const at::Tensor& attention_mask, int64_t prefix_len, c10
   auto keys = attention_mask.to(at::kBool).unsqueeze(1);                     // (B, 1, T)
   auto allowed = causal.unsqueeze(0) & keys;                                 // (B, T, T)
   if (prefix_len > 0) {
-    allowed = at::cat({at::ones({batch, seq_len, prefix_len}, opts), allowed}, 2);
+    auto prefix_keys = prefix_mask.defined()
+                           ? prefix_mask.to(at::kBool).unsqueeze(1).expand({batch, seq_len, prefix_len})
+                           : at::ones({batch, seq_len, prefix_len}, opts);
+    allowed = at::cat({prefix_keys, allowed}, 2);
   }
   const double lowest = dtype == at::kBFloat16 ? -3.3895313892515355e38
                                                : static_cast<double>(std::numeric_limits<float>::lowest());

@@ -34,6 +34,8 @@ class LlamaAttentionImpl : public torch::nn::Module {
   // Writes this segment's keys/values to *kv_out when given.
   at::Tensor forward(const at::Tensor& h, const at::Tensor& cos, const at::Tensor& sin,
                      const at::Tensor& mask, const LayerKV* prefix, LayerKV* kv_out);
+  // Only this segment's keys (after RoPE) and values [B, Hkv, T, d], as forward writes to kv_out.
+  LayerKV keys_values(const at::Tensor& h, const at::Tensor& cos, const at::Tensor& sin);
   Linear q_proj{nullptr}, k_proj{nullptr}, v_proj{nullptr}, o_proj{nullptr};
   int64_t n_heads, n_kv_heads, head_dim;
 };
@@ -60,7 +62,11 @@ TORCH_MODULE(LlamaDecoderLayer);
 
 struct DecoderOptions {
   const KVCache* prefix = nullptr;  // keys/values of a prefix the inputs continue
+  at::Tensor prefix_rows;           // [B] int64: row b continues prefix row prefix_rows[b]
+                                    // (undefined: the prefix has 1 row, or B rows in order)
   KVCache* kv_out = nullptr;        // receives this call's keys/values per layer
+  bool kv_only = false;             // with kv_out: stop once the last layer's keys/values are
+                                    // known (a shared prefix needs no hidden states); returns {}
   bool checkpoint_layers = false;   // recompute each layer in backward (saves activations)
   Taps* taps = nullptr;             // decoder_layer_{i}_output, final_norm_output
 };
@@ -91,7 +97,8 @@ TORCH_MODULE(LlamaForCausalLM);
 
 // Additive attention mask [B, 1, T, prefix_len + T] in `dtype`: 0 where allowed, the dtype's
 // lowest value where not (causal within the segment, key padding from attention_mask [B, T];
-// all prefix positions allowed).
-at::Tensor causal_mask(const at::Tensor& attention_mask, int64_t prefix_len, c10::ScalarType dtype);
+// prefix keys allowed where prefix_mask [B, prefix_len] is 1, or all of them when it is undefined).
+at::Tensor causal_mask(const at::Tensor& attention_mask, int64_t prefix_len, c10::ScalarType dtype,
+                       const at::Tensor& prefix_mask = {});
 
 }  // namespace motif::model

@@ -9,8 +9,8 @@ add_dependencies(motif_test_support motif)
 
 motif_test(model_tests
   SRCS model/safetensors_test.cpp model/llava_parity_test.cpp model/weight_loader_test.cpp
-       model/cli_test.cpp
-  DEPS motif_model)
+       model/cli_test.cpp model/shared_prefix_test.cpp
+  DEPS motif_model motif_lora)
 
 motif_test(data_tests
   SRCS data/tokenizer_test.cpp data/prompt_test.cpp data/image_preprocess_test.cpp data/cli_data_test.cpp
@@ -40,5 +40,5 @@ motif_test(lora_tests
   DEPS motif_lora motif_model)
 
 motif_test(train_tests
-  SRCS train/schedule_test.cpp train/train_config_test.cpp train/trainer_test.cpp
+  SRCS train/schedule_test.cpp train/train_config_test.cpp train/trainer_test.cpp train/group_batch_test.cpp
   DEPS motif_train)

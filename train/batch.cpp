@@ -31,23 +31,31 @@ BatchBuilder::BatchBuilder(std::shared_ptr<data::Tokenizer> tokenizer, const mod
               config_.text.vocab_size);
 }
 
+data::PromptIds BatchBuilder::prompt_ids(const Example& ex) const {
+  const auto question = data::question_text(settings_.question, ex.task, ex.motion);
+  const auto prompt = data::training_prompt(settings_.system, question, ex.label ? "1" : "0");
+  return data::tokenize_prompt(*tok_, prompt, config_.image_token_index);
+}
+
+at::Tensor BatchBuilder::pixel_values(const Example& ex) const {
+  const int size = static_cast<int>(config_.vision.image_size);
+  cv::Mat img = ex.image;
+  if (img.rows != size || img.cols != size) img = data::preprocess_u8(img, size);
+  return data::pixel_values(img);
+}
+
 Batch BatchBuilder::build(const std::vector<Example>& examples) const {
   MOTIF_CHECK(!examples.empty(), "empty batch");
   const int64_t batch = static_cast<int64_t>(examples.size());
-  const int64_t size = config_.vision.image_size;
   const int64_t image_tokens = config_.image_tokens();
   const int64_t pad = config_.pad_token_id >= 0 ? config_.pad_token_id : 0;
   std::vector<data::PromptIds> prompts;
   std::vector<at::Tensor> pixels;
   int64_t max_len = 0;
   for (const auto& ex : examples) {
-    const auto question = data::question_text(settings_.question, ex.task, ex.motion);
-    const auto prompt = data::training_prompt(settings_.system, question, ex.label ? "1" : "0");
-    prompts.push_back(data::tokenize_prompt(*tok_, prompt, config_.image_token_index));
+    prompts.push_back(prompt_ids(ex));
     max_len = std::max<int64_t>(max_len, static_cast<int64_t>(prompts.back().ids.size()));
-    cv::Mat img = ex.image;
-    if (img.rows != size || img.cols != size) img = data::preprocess_u8(img, static_cast<int>(size));
-    pixels.push_back(data::pixel_values(img));
+    pixels.push_back(pixel_values(ex));
   }
   auto ids = at::full({batch, max_len}, pad, at::kLong);
   auto mask = at::zeros({batch, max_len}, at::kLong);

@@ -45,6 +45,13 @@ class BatchBuilder {
   Batch build(const std::vector<Example>& examples) const;
   int64_t digit_id(int digit) const { return digit ? one_id_ : zero_id_; }
 
+  // One example's training prompt (its label as the answer), tokenized like LLaVA.
+  data::PromptIds prompt_ids(const Example& example) const;
+  // One example's image as CLIP pixel values [3, S, S] (resized to the model's size when needed).
+  at::Tensor pixel_values(const Example& example) const;
+  const model::LlavaConfig& config() const { return config_; }
+  const PromptSettings& settings() const { return settings_; }
+
  private:
   std::shared_ptr<data::Tokenizer> tok_;
   model::LlavaConfig config_;

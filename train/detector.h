@@ -8,6 +8,7 @@
 
 #include "model/llava.h"
 #include "train/batch.h"
+#include "train/group_batch.h"
 #include "train/metrics.h"
 
 namespace motif::train {
@@ -19,11 +20,18 @@ struct Scored {
 
 // Runs the model (no grad) with logits only at the answer positions.
 std::vector<Scored> score_batch(model::Llava& model, const BatchBuilder& builder, const Batch& batch);
+// The same read-out for shared-prefix groups (one image + prefix per group, run once).
+std::vector<Scored> score_group_batch(model::Llava& model, const BatchBuilder& builder, const GroupBatch& batch);
+// Answer-position logits [B, V] -> P(1) and logit difference per row.
+std::vector<Scored> scores_from_logits(const at::Tensor& logits, const BatchBuilder& builder);
 
-// Scores every example of a shard split; `progress` is called with (done, total).
+// Scores every example of a shard split; `progress` is called with (done, total). With
+// shared_prefix each demo's pairs are scored as one group (same scores within 1e-5, faster);
+// batch_size then counts pairs, rounded up to whole groups.
 std::vector<EvalRecord> evaluate_shards(model::Llava& model, const BatchBuilder& builder,
                                         const std::string& shards, const std::string& split,
                                         int64_t batch_size, int64_t max_items,
-                                        const std::function<void(int64_t, int64_t)>& progress = {});
+                                        const std::function<void(int64_t, int64_t)>& progress = {},
+                                        bool shared_prefix = false);
 
 }  // namespace motif::train

@@ -26,7 +26,7 @@ MetricsTable run_evaluation(Session& session, const EvalRequest& req) {
                                    const double s = std::chrono::duration<double>(now - t0).count();
                                    log_info("eval {}: {}/{} pairs ({:.1f} pairs/s)", req.split, done, total,
                                             static_cast<double>(done) / std::max(s, 1e-9));
-                                 });
+                                 }, req.shared_prefix);
   if (records.empty()) {
     throw DataError(fmt::format("{}: no \"{}\" pairs to evaluate", req.shards, req.split));
   }

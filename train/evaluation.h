@@ -16,6 +16,7 @@ struct EvalRequest {
   std::string out_dir;              // <out>/<split>.{md,csv,json}, <out>/pr_<split>.png
   int64_t batch_size = 32;
   int64_t max_items = 0;
+  bool shared_prefix = true;        // score each demo's pairs as one group (same scores, faster)
 };
 
 MetricsTable run_evaluation(Session& session, const EvalRequest& request);

@@ -26,10 +26,12 @@ void TrainConfig::validate() const {
   need(schedule.name == "cosine" || schedule.name == "constant", "schedule.name",
        "expected cosine or constant");
   need(schedule.warmup_ratio >= 0 && schedule.warmup_ratio < 1, "schedule.warmup_ratio", "must be in [0, 1)");
-  need(!data.shards.empty(), "data.shards", "folder of shards (motif build-shards) is required");
   need(data.system_prompt == "curious_user" || data.system_prompt == "curious_human",
        "data.system_prompt", "expected curious_user or curious_human");
   need(data.question == "motif" || data.question == "fixture", "data.question", "expected motif or fixture");
+  need(train.batch_mode == "pairs" || train.batch_mode == "groups", "train.batch_mode", "expected pairs or groups");
+  need(train.batch_mode == "pairs" || train.loss == "answer", "train.batch_mode",
+       "groups train the answer loss only (set train.loss: answer)");
   need(train.batch_size > 0, "train.batch_size", "must be positive");
   need(train.grad_accum > 0, "train.grad_accum", "must be positive");
   need(train.epochs > 0 || train.max_steps > 0, "train.epochs", "give epochs > 0 or max_steps > 0");
@@ -39,6 +41,10 @@ void TrainConfig::validate() const {
        "only applies to the answer loss");
   need(eval.metric == "f1" || eval.metric == "precision" || eval.metric == "recall" || eval.metric == "accuracy",
        "eval.metric", "expected f1, precision, recall or accuracy");
+  need(bench.batch > 0 && bench.groups > 0 && bench.group > 0, "bench", "batch, groups and group must be positive");
+  need(bench.prefix_tokens >= 2 && bench.continuation_tokens >= 1, "bench",
+       "prefix_tokens >= 2 and continuation_tokens >= 1");
+  need(bench.steps > 0 && bench.warmup >= 0, "bench.steps", "steps > 0, warmup >= 0");
   need(checkpoint.keep_last >= 1, "checkpoint.keep_last", "must be >= 1");
   need(lora.enabled || trainable.projector || trainable.vision_tower || trainable.language_model,
        "trainable", "nothing would train");
@@ -106,6 +112,7 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
   }
   if (auto n = top.child("train")) {
     YamlReader r(n, file, "train.");
+    r.get("batch_mode", c.train.batch_mode);
     r.get("batch_size", c.train.batch_size);
     r.get("grad_accum", c.train.grad_accum);
     r.get("epochs", c.train.epochs);
@@ -126,12 +133,24 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
     r.get("metric", c.eval.metric);
     r.get("max_items", c.eval.max_items);
     r.get("batch_size", c.eval.batch_size);
+    r.get("shared_prefix", c.eval.shared_prefix);
     r.reject_unknown();
   }
   if (auto n = top.child("checkpoint")) {
     YamlReader r(n, file, "checkpoint.");
     r.get("every_steps", c.checkpoint.every_steps);
     r.get("keep_last", c.checkpoint.keep_last);
+    r.reject_unknown();
+  }
+  if (auto n = top.child("bench")) {
+    YamlReader r(n, file, "bench.");
+    r.get("batch", c.bench.batch);
+    r.get("groups", c.bench.groups);
+    r.get("group", c.bench.group);
+    r.get("prefix_tokens", c.bench.prefix_tokens);
+    r.get("continuation_tokens", c.bench.continuation_tokens);
+    r.get("steps", c.bench.steps);
+    r.get("warmup", c.bench.warmup);
     r.reject_unknown();
   }
   if (auto n = top.child("output")) {
@@ -188,7 +207,8 @@ std::string to_yaml(const TrainConfig& c) {
     << "val_split" << YAML::Value << c.data.val_split << YAML::Key << "shuffle_buffer" << YAML::Value
     << c.data.shuffle_buffer << YAML::Key << "system_prompt" << YAML::Value << c.data.system_prompt
     << YAML::Key << "question" << YAML::Value << c.data.question << YAML::EndMap;
-  e << YAML::Key << "train" << YAML::Value << YAML::BeginMap << YAML::Key << "batch_size" << YAML::Value
+  e << YAML::Key << "train" << YAML::Value << YAML::BeginMap << YAML::Key << "batch_mode" << YAML::Value
+    << c.train.batch_mode << YAML::Key << "batch_size" << YAML::Value
     << c.train.batch_size << YAML::Key << "grad_accum" << YAML::Value << c.train.grad_accum << YAML::Key
     << "epochs" << YAML::Value << c.train.epochs << YAML::Key << "max_steps" << YAML::Value << c.train.max_steps
     << YAML::Key << "seed" << YAML::Value << c.train.seed << YAML::Key << "threads" << YAML::Value
@@ -199,10 +219,16 @@ std::string to_yaml(const TrainConfig& c) {
   e << YAML::Key << "eval" << YAML::Value << YAML::BeginMap << YAML::Key << "every_steps" << YAML::Value
     << c.eval.every_steps << YAML::Key << "split" << YAML::Value << c.eval.split << YAML::Key << "metric"
     << YAML::Value << c.eval.metric << YAML::Key << "max_items" << YAML::Value << c.eval.max_items
-    << YAML::Key << "batch_size" << YAML::Value << c.eval.batch_size << YAML::EndMap;
+    << YAML::Key << "batch_size" << YAML::Value << c.eval.batch_size << YAML::Key << "shared_prefix"
+    << YAML::Value << c.eval.shared_prefix << YAML::EndMap;
   e << YAML::Key << "checkpoint" << YAML::Value << YAML::BeginMap << YAML::Key << "every_steps" << YAML::Value
     << c.checkpoint.every_steps << YAML::Key << "keep_last" << YAML::Value << c.checkpoint.keep_last
     << YAML::EndMap;
+  e << YAML::Key << "bench" << YAML::Value << YAML::BeginMap << YAML::Key << "batch" << YAML::Value
+    << c.bench.batch << YAML::Key << "groups" << YAML::Value << c.bench.groups << YAML::Key << "group"
+    << YAML::Value << c.bench.group << YAML::Key << "prefix_tokens" << YAML::Value << c.bench.prefix_tokens
+    << YAML::Key << "continuation_tokens" << YAML::Value << c.bench.continuation_tokens << YAML::Key << "steps"
+    << YAML::Value << c.bench.steps << YAML::Key << "warmup" << YAML::Value << c.bench.warmup << YAML::EndMap;
   e << YAML::Key << "output" << YAML::Value << YAML::BeginMap << YAML::Key << "dir" << YAML::Value
     << c.output_dir << YAML::EndMap;
   e << YAML::EndMap;

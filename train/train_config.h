@@ -61,7 +61,9 @@ struct DataSection {
 };
 
 struct TrainSection {
-  int64_t batch_size = 8;       // pairs per optimizer step (before accumulation)
+  std::string batch_mode = "pairs";  // pairs: shuffled pairs; groups: one demo's prompts share
+                                     // their image + prefix (model/shared_prefix.h)
+  int64_t batch_size = 8;       // pairs (or groups) per optimizer step (before accumulation)
   int64_t grad_accum = 1;
   int64_t epochs = 1;
   int64_t max_steps = 0;        // > 0 overrides epochs
@@ -80,6 +82,18 @@ struct EvalSection {
   std::string metric = "f1";    // f1 | precision | recall | accuracy: keeps the best checkpoint
   int64_t max_items = 0;        // 0: all
   int64_t batch_size = 32;
+  bool shared_prefix = true;    // score each demo's pairs as one shared-prefix group (same scores)
+};
+
+// `motif bench` (configs/bench/*.yaml): synthetic prompts of fixed shape; ignored by training.
+struct BenchSection {
+  int64_t batch = 8;                 // plain mode: prompts per step, each with its own image
+  int64_t groups = 1;                // group mode: images per step, `group` prompts each
+  int64_t group = 11;                // prompts per image (1 positive + 10 negatives)
+  int64_t prefix_tokens = 24;        // text tokens a group's prompts share (system, question start)
+  int64_t continuation_tokens = 36;  // text tokens per prompt after the shared part
+  int64_t steps = 10;                // measured steps
+  int64_t warmup = 2;                // steps run before measuring
 };
 
 struct CheckpointSection {
@@ -99,6 +113,7 @@ struct TrainConfig {
   TrainSection train;
   EvalSection eval;
   CheckpointSection checkpoint;
+  BenchSection bench;
   std::string output_dir = "runs/default";
 
   void validate() const;

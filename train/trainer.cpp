@@ -14,7 +14,9 @@
 #include "data/pair_stream.h"
 #include "lora/adapter_io.h"
 #include "model/safetensors.h"
+#include "model/shared_prefix.h"
 #include "train/detector.h"
+#include "train/group_batch.h"
 #include "train/schedule.h"
 #include "train/session.h"
 
@@ -51,17 +53,18 @@ class Trainer {
     so.split = cfg().data.train_split;
     so.seed = cfg().train.seed;
     so.shuffle_buffer = static_cast<int>(cfg().data.shuffle_buffer);
-    so.mode = data::StreamMode::kPairs;
+    so.mode = groups() ? data::StreamMode::kGroups : data::StreamMode::kPairs;
     stream_ = std::make_unique<data::PairStream>(cfg().data.shards, so);
     stream_->start_epoch(0);
     const int64_t per_step = cfg().train.batch_size * cfg().train.grad_accum;
-    MOTIF_CHECK(stream_->size() > 0, "{}: no \"{}\" pairs in the shards", cfg().data.shards,
-                cfg().data.train_split);
+    MOTIF_CHECK(stream_->size() > 0, "{}: no \"{}\" {} in the shards", cfg().data.shards,
+                cfg().data.train_split, groups() ? "groups" : "pairs");
     steps_per_epoch_ = std::max<int64_t>(1, stream_->size() / per_step);
     total_steps_ = cfg().train.max_steps > 0 ? cfg().train.max_steps : cfg().train.epochs * steps_per_epoch_;
   }
 
   const TrainConfig& cfg() const { return session_.config; }
+  bool groups() const { return session_.config.train.batch_mode == "groups"; }
 
   void restore_latest() {
     const auto latest = latest_checkpoint();
@@ -99,9 +102,18 @@ class Trainer {
       session_.model->train();
       loss_value = 0.0;
       for (int64_t micro = 0; micro < cfg().train.grad_accum; ++micro) {
-        auto examples = next_examples(cfg().train.batch_size);
-        auto batch = session_.builder->build(examples);
-        auto loss = batch_loss(batch) / static_cast<double>(cfg().train.grad_accum);
+        at::Tensor loss;
+        if (groups()) {
+          const auto examples = next_groups(cfg().train.batch_size);
+          const auto batch = build_group_batch(*session_.builder, examples);
+          loss = group_loss(batch);
+          samples_ += batch.answer_labels.size(0);
+        } else {
+          const auto examples = next_examples(cfg().train.batch_size);
+          loss = batch_loss(session_.builder->build(examples));
+          samples_ += static_cast<int64_t>(examples.size());
+        }
+        loss = loss / static_cast<double>(cfg().train.grad_accum);
         loss.backward();
         loss_value += loss.item<double>();
       }
@@ -118,8 +130,7 @@ class Trainer {
       optimizer_->zero_grad();
       ++step_;
       const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
-      const double samples_per_s = static_cast<double>((step_ - start_step) * cfg().train.batch_size *
-                                                       cfg().train.grad_accum) / std::max(elapsed, 1e-9);
+      const double samples_per_s = static_cast<double>(samples_) / std::max(elapsed, 1e-9);  // prompts
       const double eta = elapsed / static_cast<double>(step_ - start_step) * static_cast<double>(total_steps_ - step_);
       if (step_ % std::max<int64_t>(1, cfg().train.log_every) == 0 || step_ == total_steps_) {
         log_info("step {}/{} | loss {:.4f} | lr {:.2e} | grad {:.3f} | {:.1f} samples/s | ETA {}", step_,
@@ -183,9 +194,23 @@ class Trainer {
     auto logits = session_.model->forward(in, opts).logits.squeeze(1).to(at::kFloat);   // (B, V)
     auto targets = at::where(batch.answer_labels == 1, session_.builder->digit_id(1),
                              session_.builder->digit_id(0));
+    return answer_loss(logits, batch.answer_labels);
+  }
+
+  // The answer loss of shared-prefix groups: same value as batch_loss on the same pairs.
+  at::Tensor group_loss(const GroupBatch& batch) {
+    model::SharedPrefixOptions opts;
+    opts.checkpoint_layers = cfg().train.gradient_checkpointing;
+    auto logits = model::forward_shared_prefix(*session_.model, batch.inputs, opts).logits.to(at::kFloat);
+    return answer_loss(logits, batch.answer_labels);
+  }
+
+  // logits [B, V] at the answer positions; labels [B] 0/1.
+  at::Tensor answer_loss(const at::Tensor& logits, const at::Tensor& labels) {
+    auto targets = at::where(labels == 1, session_.builder->digit_id(1), session_.builder->digit_id(0));
     auto per_sample = at::cross_entropy_loss(logits, targets, {}, at::Reduction::None);
     if (cfg().train.positive_weight == 1.0) return per_sample.mean();
-    auto weights = at::where(batch.answer_labels == 1, cfg().train.positive_weight, 1.0).to(at::kFloat);
+    auto weights = at::where(labels == 1, cfg().train.positive_weight, 1.0).to(at::kFloat);
     return (per_sample * weights).sum() / weights.sum();
   }
 
@@ -212,12 +237,30 @@ class Trainer {
     return out;
   }
 
+  // n groups: each one demo's image with all its pairs (1 positive + negatives).
+  std::vector<std::vector<Example>> next_groups(int64_t n) {
+    std::vector<std::vector<Example>> out;
+    while (static_cast<int64_t>(out.size()) < n) {
+      auto group = stream_->next_group();
+      if (!group) {
+        stream_->start_epoch(++epoch_);
+        continue;
+      }
+      auto& members = out.emplace_back();
+      for (const auto& info : group->pairs) {
+        members.push_back({group->image, info.task, info.motion, info.label, info.category, info.agent,
+                           info.split, info.demo_id});
+      }
+    }
+    return out;
+  }
+
   void evaluate(std::ofstream& log) {
     session_.model->eval();
     if (session_.adapter) session_.adapter->set_training(false);
     const auto t0 = Clock::now();
     auto records = evaluate_shards(session_.model, *session_.builder, cfg().data.shards, cfg().eval.split,
-                                   cfg().eval.batch_size, cfg().eval.max_items);
+                                   cfg().eval.batch_size, cfg().eval.max_items, {}, cfg().eval.shared_prefix);
     if (session_.adapter) session_.adapter->set_training(true);
     if (records.empty()) {
       log_warn("eval: no \"{}\" pairs in {}; skipped", cfg().eval.split, cfg().data.shards);
@@ -294,6 +337,7 @@ class Trainer {
   std::vector<double> base_lrs_;
   std::unique_ptr<data::PairStream> stream_;
   int64_t step_ = 0, steps_per_epoch_ = 1, total_steps_ = 1;
+  int64_t samples_ = 0;  // prompts trained on in this process (for samples/s)
   int epoch_ = 0;
   double current_lr_ = 0.0;
   std::optional<double> best_metric_;
@@ -302,6 +346,10 @@ class Trainer {
 }  // namespace
 
 TrainResult run_training(const TrainConfig& config) {
+  if (config.data.shards.empty()) {
+    throw ConfigError(fmt::format("{}: data.shards: folder of shards (motif build-shards) is required for "
+                                  "training", config.source_file));
+  }
   const auto& dir = config.output_dir;
   if (fs::exists(dir + "/checkpoints") || fs::exists(dir + "/adapter")) {
     throw ConfigError(fmt::format("{}: already holds a run; use --resume {} or another --out", dir, dir));

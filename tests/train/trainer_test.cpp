@@ -23,17 +23,13 @@
 
 #include "model/safetensors.h"
 #include "tests/support/test_support.h"
+#include "tests/train/synth_shards.h"
 #include "train/train_config.h"
 
 namespace motif::train {
 namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
-
-std::string repo_root() {
-  // tests/fixtures/hf-tiny -> repository root
-  return fs::path(test::fixture("hf-tiny")).parent_path().parent_path().parent_path().string();
-}
 
 std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -42,32 +38,8 @@ std::string read_file(const std::string& path) {
   return ss.str();
 }
 
-// Shards for every test of this binary, built on first use by running the motif binary.
-struct Shards {
-  static const std::string& path() {
-    static const std::string shards = build();
-    return shards;
-  }
-  static std::string build() {
-    const auto dir = test::temp_dir("trainer_shards");
-    const auto synth = dir + "/synth";
-    std::string log;
-    if (test::run_command(fmt::format("{} synth --out {} --human 20 --robot 20 --seed 1", test::motif_binary(),
-                                      synth),
-                          &log) != 0) {
-      ADD_FAILURE() << "motif synth failed:\n" << log;
-      return "";
-    }
-    if (test::run_command(fmt::format("{} build-shards --manifest {}/manifest.json --root {} --out {}/shards "
-                                      "--representation traj --negatives 10 --image-size 28",
-                                      test::motif_binary(), synth, synth, dir),
-                          &log) != 0) {
-      ADD_FAILURE() << "motif build-shards failed:\n" << log;
-      return "";
-    }
-    return dir + "/shards";
-  }
-};
+using Shards = test::SynthShards;
+using test::repo_root;
 
 struct TrainerTest : ::testing::Test {
   std::string dir = test::temp_dir("trainer");
@@ -123,6 +95,23 @@ TEST_F(TrainerTest, LossFalls) {
   EXPECT_LT(last, 0.5 * first) << "first 5 steps: " << first << ", last 10 steps: " << last;
   EXPECT_TRUE(fs::exists(run + "/adapter/adapter_model.safetensors"));
   EXPECT_TRUE(fs::exists(run + "/adapter/adapter_config.json"));
+}
+
+TEST_F(TrainerTest, SharedPrefixGroupModeLossFalls) {
+  const auto run = dir + "/groups";
+  std::string log;
+  ASSERT_EQ(test::run_command(train_command(run, "--set train.batch_mode=groups --set train.batch_size=1 "
+                                                 "--set train.max_steps=30 --set optim.lr=1e-3 "
+                                                 "--set optim.projector_lr=1e-3 --set checkpoint.every_steps=0"),
+                              &log),
+            0)
+      << log;
+  const auto l = losses(run);
+  ASSERT_EQ(l.size(), 30u) << read_file(run + "/metrics.jsonl");
+  const double first = mean(l, 0, 5), last = mean(l, l.size() - 10, l.size());
+  EXPECT_LT(last, 0.5 * first) << "first 5 steps: " << first << ", last 10 steps: " << last;
+  EXPECT_THAT(read_file(run + "/config.yaml"), HasSubstr("batch_mode: groups"));
+  EXPECT_TRUE(fs::exists(run + "/adapter/adapter_model.safetensors"));
 }
 
 // Run A: 24 steps uninterrupted. Run B: same config, SIGKILLed once step-0000008 is on disk, then

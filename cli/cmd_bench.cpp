@@ -1,0 +1,37 @@
+// motif bench --config FILE [--mode train|score] [--group K] [--no-share] [--steps N] [--shards DIR]
+//             [--set k=v ...]
+// Times training or scoring steps at a bench config's shapes against this run's GEMM peak.
+#include <cstdio>
+
+#include "cli/commands.h"
+#include "train/bench.h"
+
+namespace motif::cli {
+
+Action register_bench(CLI::App& app) {
+  auto* cmd = app.add_subcommand("bench", "time MotIF train/score steps against the measured GEMM peak");
+  struct Args {
+    std::string config;
+    std::vector<std::string> sets;
+    train::BenchOptions options;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--config", a->config, "bench YAML (configs/bench/medium.yaml, medium-336.yaml)")->required();
+  cmd->add_option("--mode", a->options.mode, "train or score")->default_val("train");
+  cmd->add_option("--group", a->options.group,
+                  "prompts per image sharing one prefix (0: plain batches of bench.batch prompts; "
+                  "default bench.group)");
+  cmd->add_flag("!--no-share", a->options.share,
+                "run each group's prompts as full sequences (the baseline for the sharing gain)");
+  cmd->add_option("--steps", a->options.steps, "measured steps (default bench.steps)");
+  cmd->add_option("--shards", a->options.shards, "take images from these shards through the prefetching reader");
+  cmd->add_option("--set", a->sets, "override a key: --set train.bf16=true (repeatable)");
+  return [a] {
+    const auto config = train::load_train_config(a->config, a->sets);
+    const auto result = train::run_bench(config, a->options);
+    std::printf("%s", train::bench_report(result).c_str());
+    std::fflush(stdout);
+  };
+}
+
+}  // namespace motif::cli

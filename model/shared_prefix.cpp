@@ -1,0 +1,74 @@
+#include "model/shared_prefix.h"
+
+#include <torch/torch.h>
+
+#include <optional>
+
+#include "common/error.h"
+#include "model/llava.h"
+
+namespace motif::model {
+
+SharedPrefixOutput forward_shared_prefix(LlavaImpl& model, const SharedPrefixInputs& in,
+                                         const SharedPrefixOptions& opts) {
+  const int64_t groups = in.prefix_ids.size(0), rows = in.continuation_ids.size(0);
+  MOTIF_CHECK(in.prefix_mask.sizes() == in.prefix_ids.sizes(), "prefix_mask {} != prefix_ids {}",
+              shape_str(in.prefix_mask.sizes()), shape_str(in.prefix_ids.sizes()));
+  MOTIF_CHECK(in.continuation_mask.sizes() == in.continuation_ids.sizes(),
+              "continuation_mask {} != continuation_ids {}", shape_str(in.continuation_mask.sizes()),
+              shape_str(in.continuation_ids.sizes()));
+  MOTIF_CHECK(in.group_of_row.dim() == 1 && in.group_of_row.size(0) == rows &&
+                  in.logit_positions.dim() == 1 && in.logit_positions.size(0) == rows,
+              "group_of_row and logit_positions must be [{}]", rows);
+  MOTIF_CHECK(rows == 0 || (in.group_of_row.min().item<int64_t>() >= 0 &&
+                            in.group_of_row.max().item<int64_t>() < groups),
+              "group_of_row must index the {} prefixes", groups);
+
+  // 1. Image features, exactly as LlavaImpl::forward computes them.
+  at::Tensor image_features;
+  if (in.vision_features.defined()) {
+    check_shape(in.vision_features, {-1, model.config.image_tokens(), model.config.vision.hidden_size},
+                "vision_features");
+    image_features = model.multi_modal_projector->forward(in.vision_features);
+  } else if (in.pixel_values.defined()) {
+    std::optional<at::NoGradGuard> no_grad;
+    if (!model.vision_model->class_embedding.requires_grad()) no_grad.emplace();
+    auto features = model.vision_features(in.pixel_values);
+    no_grad.reset();
+    image_features = model.multi_modal_projector->forward(features);
+  }
+
+  // 2. The prefixes (image spliced in), keys/values only.
+  auto lm = model.language_model;
+  auto prefix = merge_image_features(
+      in.prefix_ids, in.prefix_mask, {}, image_features, [lm](const at::Tensor& ids) { return lm->embed(ids); },
+      model.merge_options());
+  const auto dtype = prefix.inputs_embeds.scalar_type();
+  KVCache cache;
+  DecoderOptions prefix_opts;
+  prefix_opts.kv_out = &cache;
+  prefix_opts.kv_only = true;
+  lm->model->forward(prefix.inputs_embeds, prefix.position_ids, causal_mask(prefix.attention_mask, 0, dtype),
+                     prefix_opts);
+
+  // 3. The continuations, attending to their group's prefix.
+  const auto rows_group = in.group_of_row.to(at::kLong);
+  auto embeds = lm->embed(in.continuation_ids).to(dtype);                  // (R, Lc, D)
+  const int64_t pad = model.config.pad_token_id;
+  if (pad >= 0) embeds = embeds.masked_fill((in.continuation_ids == pad).unsqueeze(-1), 0.0);
+  auto prefix_lengths = prefix.attention_mask.sum(1);                      // (G)
+  const int64_t cont_len = in.continuation_ids.size(1);
+  auto positions = prefix_lengths.index_select(0, rows_group).unsqueeze(1) +
+                   at::arange(cont_len, at::kLong).unsqueeze(0);            // (R, Lc)
+  auto prefix_keys = prefix.attention_mask.index_select(0, rows_group);    // (R, Tp)
+  auto mask = causal_mask(in.continuation_mask, prefix_keys.size(1), dtype, prefix_keys);
+  DecoderOptions cont_opts;
+  cont_opts.prefix = &cache;
+  cont_opts.prefix_rows = rows_group;
+  cont_opts.checkpoint_layers = opts.checkpoint_layers;
+  auto hidden = lm->model->forward(embeds, positions, mask, cont_opts);    // (R, Lc, D)
+  auto picked = hidden.index({at::arange(rows, at::kLong), in.logit_positions.to(at::kLong)});
+  return {model.lm_logits(picked), prefix_lengths};
+}
+
+}  // namespace motif::model

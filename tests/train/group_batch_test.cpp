@@ -1,0 +1,136 @@
+// Shared-prefix groups on real MotIF prompts: the group batch holds exactly the unshared tokens,
+// so the answer loss, its gradients and the scores of a whole split equal the pairs path.
+#include <gmock/gmock.h>
+#include <torch/torch.h>
+
+#include "common/error.h"
+#include "data/pair_stream.h"
+#include "model/shared_prefix.h"
+#include "tests/support/test_support.h"
+#include "tests/train/synth_shards.h"
+#include "train/detector.h"
+#include "train/group_batch.h"
+#include "train/session.h"
+#include "train/train_config.h"
+
+namespace motif::train {
+namespace {
+
+Session tiny_session() {
+  auto config = load_train_config(test::repo_root() + "/configs/tiny.yaml",
+                                  {"tokenizer=" + test::fixture("hf-tiny/tokenizer/tokenizer.model"),
+                                   "data.shards=" + test::SynthShards::path(), "lora.dropout=0"});
+  auto s = open_session(config);
+  select_trainable(s);
+  {
+    at::NoGradGuard no_grad;  // non-zero LoRA B so every LoRA tensor gets a gradient
+    for (auto& [name, t] : s.trainable) {
+      if (name.find("lora_B") != std::string::npos) t.normal_(0.0, 0.05);
+    }
+  }
+  return s;
+}
+
+// The first n groups (demos) of the train split, as examples.
+std::vector<std::vector<Example>> first_groups(int n) {
+  data::PairStreamOptions o;
+  o.split = "train";
+  o.shuffle = false;
+  o.mode = data::StreamMode::kGroups;
+  data::PairStream stream(test::SynthShards::path(), o);
+  stream.start_epoch(0);
+  std::vector<std::vector<Example>> out;
+  while (static_cast<int>(out.size()) < n) {
+    auto g = stream.next_group();
+    if (!g) break;
+    auto& members = out.emplace_back();
+    for (const auto& p : g->pairs) {
+      members.push_back({g->image, p.task, p.motion, p.label, p.category, p.agent, p.split, p.demo_id});
+    }
+  }
+  return out;
+}
+
+std::vector<at::Tensor> take_grads(Session& s) {
+  std::vector<at::Tensor> out;
+  for (auto& [name, t] : s.trainable) {
+    out.push_back(t.grad().defined() ? t.grad().clone() : at::Tensor());
+    if (t.grad().defined()) t.mutable_grad() = at::Tensor();
+  }
+  return out;
+}
+
+TEST(GroupBatch, AnswerLossAndGradientsEqualThePairsPath) {
+  ASSERT_FALSE(test::SynthShards::path().empty());
+  auto s = tiny_session();
+  s.model->eval();  // no dropout: both paths must see the same function
+  const auto groups = first_groups(2);
+  ASSERT_EQ(groups.size(), 2u);
+  std::vector<Example> flat;
+  for (const auto& g : groups) flat.insert(flat.end(), g.begin(), g.end());
+  ASSERT_GE(flat.size(), 12u);
+
+  const auto batch = s.builder->build(flat);
+  model::LlavaInputs in = batch.inputs;
+  in.labels = at::Tensor();
+  model::ForwardOptions fo;
+  fo.full_logits = false;
+  fo.logit_positions = batch.answer_positions.unsqueeze(1);
+  auto targets = at::where(batch.answer_labels == 1, s.builder->digit_id(1), s.builder->digit_id(0));
+  auto plain_logits = s.model->forward(in, fo).logits.squeeze(1);
+  auto plain_loss = at::cross_entropy_loss(plain_logits, targets);
+  plain_loss.backward();
+  const auto plain_grads = take_grads(s);
+
+  const auto gb = build_group_batch(*s.builder, groups);
+  ASSERT_EQ(gb.examples.size(), flat.size());
+  EXPECT_TRUE(at::equal(gb.answer_labels, batch.answer_labels));
+  // The prefix is the system prompt + image + question up to the motion: most of the prompt.
+  const int64_t prompt_tokens = static_cast<int64_t>(s.builder->prompt_ids(flat[0]).ids.size());
+  EXPECT_GT(gb.inputs.prefix_ids.size(1), prompt_tokens / 4);
+  EXPECT_LT(gb.inputs.continuation_ids.size(1), prompt_tokens);
+  auto shared_logits = model::forward_shared_prefix(*s.model, gb.inputs).logits;
+  auto shared_loss = at::cross_entropy_loss(shared_logits, targets);
+  shared_loss.backward();
+  const auto shared_grads = take_grads(s);
+
+  EXPECT_TRUE(test::all_close("answer logits", shared_logits.detach(), plain_logits.detach(), 1e-5));
+  EXPECT_NEAR(shared_loss.item<double>(), plain_loss.item<double>(), 1e-5);
+  ASSERT_EQ(shared_grads.size(), plain_grads.size());
+  for (size_t i = 0; i < plain_grads.size(); ++i) {
+    const auto& name = s.trainable[i].first;
+    ASSERT_TRUE(plain_grads[i].defined() && shared_grads[i].defined()) << name;
+    EXPECT_GT(plain_grads[i].abs().max().item<double>(), 0.0) << name;
+    EXPECT_TRUE(test::all_close(name, shared_grads[i], plain_grads[i], 1e-5));
+  }
+}
+
+TEST(GroupBatch, SplitScoresEqualThePairsPath) {
+  ASSERT_FALSE(test::SynthShards::path().empty());
+  auto s = tiny_session();
+  s.model->eval();
+  const auto pairs = evaluate_shards(s.model, *s.builder, test::SynthShards::path(), "val", 16, 0, {}, false);
+  const auto groups = evaluate_shards(s.model, *s.builder, test::SynthShards::path(), "val", 16, 0, {}, true);
+  ASSERT_EQ(pairs.size(), groups.size());
+  ASSERT_GE(pairs.size(), 11u);
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    EXPECT_EQ(pairs[i].category, groups[i].category) << i;
+    EXPECT_EQ(pairs[i].label, groups[i].label) << i;
+    EXPECT_NEAR(pairs[i].p1, groups[i].p1, 1e-5) << i;
+  }
+  const auto cut = static_cast<int64_t>(pairs.size()) - 1;  // inside the last group
+  const auto some = evaluate_shards(s.model, *s.builder, test::SynthShards::path(), "val", 4, cut, {}, true);
+  EXPECT_EQ(static_cast<int64_t>(some.size()), cut);
+}
+
+TEST(GroupBatch, RejectsAGroupOfSeveralDemos) {
+  ASSERT_FALSE(test::SynthShards::path().empty());
+  auto s = tiny_session();
+  auto groups = first_groups(2);
+  groups[0].push_back(groups[1].front());
+  EXPECT_THROW(build_group_batch(*s.builder, groups), DataError);
+  EXPECT_THROW(build_group_batch(*s.builder, {{}}), DataError);
+}
+
+}  // namespace
+}  // namespace motif::train

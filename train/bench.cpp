@@ -1,0 +1,282 @@
+#include "train/bench.h"
+
+#include <sys/resource.h>
+#include <torch/torch.h>
+
+#include <chrono>
+#include <optional>
+
+#include "common/error.h"
+#include "common/log.h"
+#include "common/runtime.h"
+#include "data/image_preprocess.h"
+#include "data/pair_stream.h"
+#include "data/pixel_values.h"
+#include "model/shared_prefix.h"
+#include "train/gemm_peak.h"
+#include "train/session.h"
+
+namespace motif::train {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct StepInputs {
+  at::Tensor pixels;              // [N, 3, S, S]
+  model::LlavaInputs plain;       // plain / unshared: full prompts (vision_features set later)
+  at::Tensor plain_positions;     // [R, 1] last merged position
+  model::SharedPrefixInputs shared;
+  at::Tensor targets;             // [R]
+};
+
+// Synthetic prompts: [BOS, a tokens, <image>, prefix rest] ++ continuation, random text ids.
+class InputMaker {
+ public:
+  InputMaker(const model::LlavaConfig& c, const BenchSection& b, int64_t group, bool share,
+             const std::string& shards)
+      : c_(c), b_(b), group_(group), share_(share) {
+    gen_ = at::make_generator<at::CPUGeneratorImpl>(1234);
+    if (!shards.empty()) {
+      data::PairStreamOptions o;
+      o.mode = data::StreamMode::kGroups;
+      o.shuffle = false;
+      o.even_split = false;
+      stream_ = std::make_unique<data::PairStream>(shards, o);
+      stream_->start_epoch(0);
+    }
+  }
+
+  int64_t images() const { return group_ > 0 ? b_.groups * (share_ ? 1 : group_) : b_.batch; }
+  int64_t rows() const { return group_ > 0 ? b_.groups * group_ : b_.batch; }
+
+  StepInputs next() {
+    const int64_t image_count = group_ > 0 ? b_.groups : b_.batch;
+    auto distinct = next_images(image_count);  // one per group (group mode) or per prompt (plain)
+    StepInputs in;
+    const int64_t rows_n = rows();
+    std::vector<at::Tensor> prefixes;
+    for (int64_t i = 0; i < image_count; ++i) prefixes.push_back(prefix_ids());
+    auto conts = random_ids({rows_n, b_.continuation_tokens});
+    auto group_of_row = group_ > 0 ? at::arange(b_.groups, at::kLong).repeat_interleave(group_)
+                                   : at::arange(rows_n, at::kLong);
+    in.targets = at::randint(0, c_.text.vocab_size, {rows_n}, gen_, at::kLong);
+    if (group_ > 0 && share_) {
+      in.pixels = distinct;
+      in.shared.prefix_ids = at::stack(prefixes);
+      in.shared.prefix_mask = at::ones_like(in.shared.prefix_ids);
+      in.shared.continuation_ids = conts;
+      in.shared.continuation_mask = at::ones_like(conts);
+      in.shared.group_of_row = group_of_row;
+      in.shared.logit_positions = at::full({rows_n}, b_.continuation_tokens - 1, at::kLong);
+    } else {
+      in.pixels = distinct.index_select(0, group_of_row);  // every prompt carries its image
+      in.plain.input_ids = at::cat({at::stack(prefixes).index_select(0, group_of_row), conts}, 1);
+      in.plain.attention_mask = at::ones_like(in.plain.input_ids);
+      const int64_t last = b_.prefix_tokens + c_.image_tokens() - 1 + b_.continuation_tokens - 1;
+      in.plain_positions = at::full({rows_n, 1}, last, at::kLong);
+    }
+    return in;
+  }
+
+ private:
+  at::Tensor random_ids(at::IntArrayRef shape) {
+    const int64_t hi = std::min(c_.text.vocab_size, c_.image_token_index > 0 ? c_.image_token_index : c_.text.vocab_size);
+    auto ids = at::randint(3, hi, shape, gen_, at::kLong);
+    if (c_.pad_token_id >= 0) ids.masked_fill_(ids == c_.pad_token_id, 3);
+    return ids;
+  }
+
+  at::Tensor prefix_ids() {
+    auto p = random_ids({b_.prefix_tokens});
+    p[0] = 1;                                            // BOS
+    p[std::max<int64_t>(1, b_.prefix_tokens / 3)] = c_.image_token_index;
+    return p;
+  }
+
+  at::Tensor next_images(int64_t n) {
+    const int64_t s = c_.vision.image_size;
+    if (!stream_) return at::randn({n, 3, s, s}, gen_);
+    std::vector<at::Tensor> out;
+    while (static_cast<int64_t>(out.size()) < n) {
+      auto g = stream_->next_group();
+      if (!g) {
+        stream_->start_epoch(++epoch_);
+        continue;
+      }
+      cv::Mat img = g->image;
+      if (img.rows != s || img.cols != s) img = data::preprocess_u8(img, static_cast<int>(s));
+      out.push_back(data::pixel_values(img));
+    }
+    return at::stack(out);
+  }
+
+  model::LlavaConfig c_;
+  BenchSection b_;
+  int64_t group_;
+  bool share_;
+  at::Generator gen_;
+  std::unique_ptr<data::PairStream> stream_;
+  int epoch_ = 0;
+};
+
+int64_t peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<int64_t>(u.ru_maxrss) / 1024;  // KiB on Linux
+}
+
+}  // namespace
+
+BenchResult run_bench(const TrainConfig& config, const BenchOptions& opt) {
+  MOTIF_CHECK(opt.mode == "train" || opt.mode == "score", "bench --mode: expected train or score, got {}", opt.mode);
+  const auto& b = config.bench;
+  const int64_t group = opt.group >= 0 ? opt.group : b.group;
+  const int64_t steps = opt.steps > 0 ? opt.steps : b.steps;
+  const bool train = opt.mode == "train";
+  BenchResult r;
+  configure_threads(static_cast<int>(config.train.threads));
+  r.threads = configured_threads();
+  r.mode = opt.mode;
+  r.layout = group == 0 ? "plain" : (opt.share ? "shared-prefix" : "unshared groups");
+  r.precision = config.train.bf16 ? "bf16" : "fp32";
+  log_info("bench: measuring the GEMM peak (fp32, bf16) on {} threads", r.threads);
+  r.gemm_fp32_gflops = measure_gemm_gflops(at::kFloat);
+  r.gemm_bf16_gflops = measure_gemm_gflops(at::kBFloat16);
+
+  Session session = open_session(config);
+  select_trainable(session);
+  auto& model = session.model;
+  const auto& mc = session.model_config;
+  std::vector<at::Tensor> params;
+  for (auto& [name, t] : session.trainable) params.push_back(t);
+  torch::optim::AdamW optimizer(params, torch::optim::AdamWOptions(config.optim.lr));
+  const bool tower_trains = model->vision_model->class_embedding.requires_grad();
+  if (train) {
+    model->train();
+  } else {
+    model->eval();
+    if (session.adapter) session.adapter->set_training(false);
+  }
+  InputMaker maker(mc, b, group, opt.share, opt.shards);
+  r.images_per_step = maker.images();
+  r.prompts_per_step = maker.rows();
+  const int64_t sequence = b.prefix_tokens + mc.image_tokens() + b.continuation_tokens;
+  r.tokens_per_step = r.prompts_per_step * sequence;
+  auto& sh = r.shape;
+  sh.images = r.images_per_step;
+  sh.rows = r.prompts_per_step;
+  sh.shared_prefix = group > 0 && opt.share;
+  sh.sequence = sequence;
+  sh.groups = b.groups;
+  sh.prefix = b.prefix_tokens + mc.image_tokens();
+  sh.continuation = b.continuation_tokens;
+  sh.backward = train;
+  sh.lora_rank = session.adapter ? session.adapter->config().r : 0;
+  sh.language_model_trainable = config.trainable.language_model;
+  r.flops = count_step_flops(mc, sh);
+
+  PhaseSeconds total;
+  for (int64_t step = 0; step < b.warmup + steps; ++step) {
+    PhaseSeconds p;
+    auto t = Clock::now();
+    auto in = maker.next();
+    p.data = seconds_since(t);
+    std::optional<at::NoGradGuard> no_grad;
+    if (!train) no_grad.emplace();
+    t = Clock::now();
+    at::Tensor features;
+    {
+      std::optional<at::NoGradGuard> frozen;
+      if (!tower_trains) frozen.emplace();
+      features = model->vision_features(in.pixels);
+    }
+    p.vision = seconds_since(t);
+    t = Clock::now();
+    at::Tensor logits;
+    if (sh.shared_prefix) {
+      in.shared.vision_features = features;
+      model::SharedPrefixOptions so;
+      so.checkpoint_layers = config.train.gradient_checkpointing;
+      logits = model::forward_shared_prefix(*model, in.shared, so).logits;
+    } else {
+      in.plain.vision_features = features;
+      model::ForwardOptions fo;
+      fo.full_logits = false;
+      fo.logit_positions = in.plain_positions;
+      fo.checkpoint_layers = config.train.gradient_checkpointing;
+      logits = model->forward(in.plain, fo).logits.squeeze(1);
+    }
+    auto loss = at::cross_entropy_loss(logits.to(at::kFloat), in.targets);
+    (void)loss.item<double>();
+    p.forward = seconds_since(t);
+    if (train) {
+      t = Clock::now();
+      loss.backward();
+      p.backward = seconds_since(t);
+      t = Clock::now();
+      if (config.optim.max_grad_norm > 0) torch::nn::utils::clip_grad_norm_(params, config.optim.max_grad_norm);
+      optimizer.step();
+      optimizer.zero_grad();
+      p.optimizer = seconds_since(t);
+    }
+    if (step < b.warmup) continue;
+    total.data += p.data, total.vision += p.vision, total.forward += p.forward;
+    total.backward += p.backward, total.optimizer += p.optimizer;
+    const int64_t done = step - b.warmup + 1;
+    log_info("bench step {}/{}: {:.3f} s ({:.2f} samples/s so far)", done, steps, p.total(),
+             static_cast<double>(done * r.prompts_per_step) / total.total());
+  }
+  const double n = static_cast<double>(steps);
+  r.steps = steps;
+  r.seconds = {total.data / n, total.vision / n, total.forward / n, total.backward / n, total.optimizer / n};
+  const double step_s = r.seconds.total();
+  r.samples_per_s = static_cast<double>(r.prompts_per_step) / step_s;
+  r.tokens_per_s = static_cast<double>(r.tokens_per_step) / step_s;
+  r.achieved_gflops = r.flops.total() / step_s / 1e9;
+  const double peak = config.train.bf16 ? r.gemm_bf16_gflops : r.gemm_fp32_gflops;
+  r.peak_fraction = r.achieved_gflops / peak;
+  r.peak_rss_mb = peak_rss_mb();
+  return r;
+}
+
+std::string bench_report(const BenchResult& r) {
+  std::string out;
+  auto line = [&](const std::string& s) { out += s + "\n"; };
+  const std::string layout =
+      r.layout == "plain" ? fmt::format("plain ({} prompts, one image each)", r.prompts_per_step)
+      : r.layout == "shared-prefix"
+          ? fmt::format("shared-prefix ({} image(s) x {} prompts)", r.images_per_step, r.prompts_per_step / std::max<int64_t>(1, r.images_per_step))
+          : fmt::format("unshared groups ({} prompts as full sequences, {} images)", r.prompts_per_step, r.images_per_step);
+  line(fmt::format("motif bench: mode {} | {} | {} | {} threads | {} steps", r.mode, layout, r.precision,
+                   r.threads, r.steps));
+  line(fmt::format("GEMM peak (measured in this run): fp32 {:.1f} GFLOP/s | bf16 {:.1f} GFLOP/s",
+                   r.gemm_fp32_gflops, r.gemm_bf16_gflops));
+  line("");
+  line("| metric | value |");
+  line("| :--- | ---: |");
+  line(fmt::format("| samples/s (prompts) | {:.2f} |", r.samples_per_s));
+  line(fmt::format("| tokens/s (prompt tokens, image tokens included) | {:.0f} |", r.tokens_per_s));
+  line(fmt::format("| step time | {:.3f} s |", r.seconds.total()));
+  line(fmt::format("| GFLOP per step (vision / forward / backward) | {:.2f} / {:.2f} / {:.2f} |",
+                   r.flops.vision / 1e9, r.flops.forward / 1e9, r.flops.backward / 1e9));
+  line(fmt::format("| achieved | {:.1f} GFLOP/s = {:.1f}% of the {} peak |", r.achieved_gflops,
+                   100 * r.peak_fraction, r.precision));
+  line(fmt::format("| peak RSS | {} MB |", r.peak_rss_mb));
+  line("");
+  line("| phase | s/step | share |");
+  line("| :--- | ---: | ---: |");
+  const double t = std::max(r.seconds.total(), 1e-12);
+  auto phase = [&](const char* name, double s) { line(fmt::format("| {} | {:.4f} | {:.1f}% |", name, s, 100 * s / t)); };
+  phase("data wait", r.seconds.data);
+  phase("vision tower", r.seconds.vision);
+  phase("LLM forward", r.seconds.forward);
+  phase("backward", r.seconds.backward);
+  phase("optimizer", r.seconds.optimizer);
+  line("");
+  line(fmt::format("samples_per_s: {:.3f}", r.samples_per_s));
+  return out;
+}
+
+}  // namespace motif::train

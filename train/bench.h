@@ -1,0 +1,50 @@
+// `motif bench`: times MotIF training or scoring steps on synthetic prompts of the shape a bench
+// config (configs/bench/*.yaml) gives, and relates them to this machine's GEMM peak measured in
+// the same run. Step phases are timed separately: data (building the inputs, or waiting for the
+// shard reader with --shards), vision tower, LLM forward (projector, decoder, answer head),
+// backward, optimizer (clipping + AdamW).
+//
+// Modes: plain (group 0): bench.batch prompts, one image each; group (group K > 0):
+// bench.groups images with K prompts each, run as shared-prefix groups, or with share = false the
+// very same prompts run as full sequences (each with its image) — the baseline for the sharing gain.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "train/step_flops.h"
+#include "train/train_config.h"
+
+namespace motif::train {
+
+struct BenchOptions {
+  std::string mode = "train";  // train | score
+  int64_t group = -1;          // prompts per image; 0: plain batches; -1: bench.group
+  bool share = true;           // group mode: share the image + prefix
+  int64_t steps = -1;          // -1: bench.steps
+  std::string shards;          // optional: images from these shards through the prefetching reader
+};
+
+struct PhaseSeconds {
+  double data = 0, vision = 0, forward = 0, backward = 0, optimizer = 0;
+  double total() const { return data + vision + forward + backward + optimizer; }
+};
+
+struct BenchResult {
+  std::string mode, layout, precision;  // layout: plain | shared-prefix | unshared groups
+  int threads = 1;
+  double gemm_fp32_gflops = 0, gemm_bf16_gflops = 0;
+  int64_t steps = 0, prompts_per_step = 0, tokens_per_step = 0, images_per_step = 0;
+  StepShape shape;
+  StepFlops flops;       // per step
+  PhaseSeconds seconds;  // per step (mean over measured steps)
+  double samples_per_s = 0, tokens_per_s = 0, achieved_gflops = 0, peak_fraction = 0;
+  int64_t peak_rss_mb = 0;
+};
+
+BenchResult run_bench(const TrainConfig& config, const BenchOptions& options);
+
+// Readable report (tables), ending with the line "samples_per_s: X".
+std::string bench_report(const BenchResult& result);
+
+}  // namespace motif::train
