@@ -1,9 +1,9 @@
 # Commands that touch no tensors compile without the torch precompiled header.
 set(MOTIF_DATASET_CLI_SRCS cmd_synth.cpp cmd_build_shards.cpp cmd_shards.cpp cmd_render.cpp)
 add_executable(motif
-  main.cpp commands.cpp model_options.cpp forward_runner.cpp detector_options.cpp
+  main.cpp commands.cpp model_options.cpp forward_runner.cpp detector_options.cpp scoring_inputs.cpp
   cmd_inspect.cpp cmd_forward.cpp cmd_convert.cpp cmd_merge.cpp cmd_tokenize.cpp cmd_preprocess.cpp
-  cmd_train.cpp cmd_eval.cpp
+  cmd_train.cpp cmd_eval.cpp cmd_score.cpp cmd_rank.cpp
   ${MOTIF_DATASET_CLI_SRCS})
 target_link_libraries(motif PRIVATE motif_train motif_lora motif_model motif_data motif_dataset
                       CLI11::CLI11 motif_warnings)

@@ -21,6 +21,8 @@ void register_all(CLI::App& app) {
   add(app, register_inspect);
   add(app, register_train);
   add(app, register_eval);
+  add(app, register_score);
+  add(app, register_rank);
   add(app, register_forward);
   add(app, register_convert);
   add(app, register_tokenize);

@@ -17,6 +17,8 @@ void run_selected(CLI::App& app);
 Action register_inspect(CLI::App& app);
 Action register_train(CLI::App& app);
 Action register_eval(CLI::App& app);
+Action register_score(CLI::App& app);
+Action register_rank(CLI::App& app);
 Action register_forward(CLI::App& app);
 Action register_convert(CLI::App& app);
 Action register_tokenize(CLI::App& app);

@@ -21,7 +21,8 @@ set(MOTIF_DATASET_SRCS
   shard_inspect.cpp
   synth_motions.cpp
   synth_render.cpp
-  synth.cpp)
+  synth.cpp
+  demo_folder.cpp)
 list(TRANSFORM MOTIF_DATASET_SRCS PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 motif_library(motif_dataset
   SRCS ${MOTIF_DATASET_SRCS}

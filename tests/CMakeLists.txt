@@ -40,5 +40,9 @@ motif_test(lora_tests
   DEPS motif_lora motif_model)
 
 motif_test(train_tests
-  SRCS train/schedule_test.cpp train/train_config_test.cpp train/trainer_test.cpp
+  SRCS train/schedule_test.cpp train/train_config_test.cpp train/trainer_test.cpp train/detector_test.cpp
   DEPS motif_train)
+
+motif_test(cli_tests
+  SRCS cli/detector_cli_test.cpp
+  DEPS motif_train motif_dataset nlohmann_json::nlohmann_json)

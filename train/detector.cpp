@@ -2,9 +2,27 @@
 
 #include <torch/torch.h>
 
+#include "common/error.h"
 #include "data/pair_stream.h"
 
 namespace motif::train {
+
+std::vector<Scored> score_answer_logits(const at::Tensor& answer_logits, int64_t zero_id, int64_t one_id) {
+  MOTIF_CHECK(answer_logits.dim() == 2, "answer logits: expected [B, V], got {} dims", answer_logits.dim());
+  const int64_t vocab = answer_logits.size(1);
+  MOTIF_CHECK(zero_id >= 0 && zero_id < vocab && one_id >= 0 && one_id < vocab,
+              "answer logits: digit ids {} / {} outside the vocabulary of {}", zero_id, one_id, vocab);
+  const auto pair = answer_logits.index_select(1, at::tensor({zero_id, one_id}, at::kLong))
+                        .to(at::kDouble)
+                        .contiguous();  // (B, 2)
+  const double* v = pair.data_ptr<double>();
+  std::vector<Scored> out(static_cast<size_t>(pair.size(0)));
+  for (size_t b = 0; b < out.size(); ++b) {
+    const double l0 = v[2 * b], l1 = v[2 * b + 1];
+    out[b] = {p1_from_logits(l0, l1), l1 - l0};
+  }
+  return out;
+}
 
 std::vector<Scored> score_batch(model::Llava& model, const BatchBuilder& builder, const Batch& batch) {
   at::NoGradGuard no_grad;
@@ -12,14 +30,24 @@ std::vector<Scored> score_batch(model::Llava& model, const BatchBuilder& builder
   in.labels = at::Tensor();  // scoring needs no loss
   model::ForwardOptions opts;
   opts.full_logits = false;
-  opts.logit_positions = batch.answer_positions.unsqueeze(1);                  // (B, 1)
-  auto logits = model->forward(in, opts).logits.squeeze(1).to(at::kDouble);    // (B, V)
-  auto l0 = logits.select(1, builder.digit_id(0));
-  auto l1 = logits.select(1, builder.digit_id(1));
-  std::vector<Scored> out(static_cast<size_t>(logits.size(0)));
-  for (int64_t b = 0; b < logits.size(0); ++b) {
-    const double a = l0[b].item<double>(), c = l1[b].item<double>();
-    out[static_cast<size_t>(b)] = {p1_from_logits(a, c), c - a};
+  opts.logit_positions = batch.answer_positions.unsqueeze(1);   // (B, 1)
+  const auto logits = model->forward(in, opts).logits.squeeze(1);  // (B, V)
+  return score_answer_logits(logits, builder.digit_id(0), builder.digit_id(1));
+}
+
+std::vector<Scored> score_examples(model::Llava& model, const BatchBuilder& builder,
+                                   const std::vector<Example>& examples, int64_t batch_size,
+                                   const std::function<void(int64_t, int64_t)>& progress) {
+  MOTIF_CHECK(batch_size > 0, "batch size must be positive, got {}", batch_size);
+  std::vector<Scored> out;
+  out.reserve(examples.size());
+  const auto total = static_cast<int64_t>(examples.size());
+  for (int64_t from = 0; from < total; from += batch_size) {
+    const std::vector<Example> chunk(examples.begin() + from,
+                                     examples.begin() + std::min(total, from + batch_size));
+    const auto scored = score_batch(model, builder, builder.build(chunk));
+    out.insert(out.end(), scored.begin(), scored.end());
+    if (progress) progress(static_cast<int64_t>(out.size()), total);
   }
   return out;
 }

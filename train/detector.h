@@ -17,8 +17,18 @@ struct Scored {
   double logit_diff = 0.0;  // logit("1") - logit("0")
 };
 
+// The read-out itself: answer_logits [B, V] (the logits at each answer position) -> per row
+// P(1) = softmax([l0, l1])[1] and l1 - l0, with l0, l1 the columns zero_id, one_id (computed in
+// double, overflow-free; train/metrics.h p1_from_logits).
+std::vector<Scored> score_answer_logits(const at::Tensor& answer_logits, int64_t zero_id, int64_t one_id);
+
 // Runs the model (no grad) with logits only at the answer positions.
 std::vector<Scored> score_batch(model::Llava& model, const BatchBuilder& builder, const Batch& batch);
+
+// Scores examples in batches of `batch_size` (labels are ignored); `progress` gets (done, total).
+std::vector<Scored> score_examples(model::Llava& model, const BatchBuilder& builder,
+                                   const std::vector<Example>& examples, int64_t batch_size,
+                                   const std::function<void(int64_t, int64_t)>& progress = {});
 
 // Scores every example of a shard split; `progress` is called with (done, total).
 std::vector<EvalRecord> evaluate_shards(model::Llava& model, const BatchBuilder& builder,

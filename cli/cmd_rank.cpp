@@ -1,0 +1,199 @@
+// motif rank --run RUN | --model M --adapter A  --task T --motion M --demos DIR
+//            [--representation R] [--top K] [--out FILE.csv|FILE.md] [--strict]
+// Scores every demo of DIR (each sub-folder that is a demo folder, each image file) against one
+// motion description and ranks them by P(1) and by logit("1") - logit("0"). The MotIF appendix
+// ranks by both: P(1) saturates at 1 for confident positives, the logit difference keeps ordering.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "cli/commands.h"
+#include "cli/detector_options.h"
+#include "cli/scoring_inputs.h"
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "common/log.h"
+#include "train/detector.h"
+
+namespace motif::cli {
+namespace {
+namespace fs = std::filesystem;
+
+struct RankOptions {
+  std::string task, motion, demos, out;
+  int64_t top = 0;
+  bool strict = false;
+};
+
+struct Candidate {
+  std::string name, path;
+  bool is_demo = false;
+};
+
+struct Row {
+  Candidate item;
+  train::Scored score;
+  int64_t rank_p1 = 0, rank_logit = 0;
+};
+
+// Demo folders and image files of `dir`, by name; anything else is reported and left out.
+std::vector<Candidate> list_candidates(const std::string& dir) {
+  if (!fs::is_directory(dir)) throw DataError(fmt::format("rank: --demos '{}' does not exist or is not a folder", dir));
+  std::vector<Candidate> out;
+  int64_t ignored = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string path = e.path().string(), name = e.path().filename().string();
+    if (e.is_directory() && data::is_demo_folder(path)) {
+      out.push_back({name, path, true});
+    } else if (e.is_regular_file() && has_image_extension(path)) {
+      out.push_back({name, path, false});
+    } else {
+      ++ignored;
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const Candidate& a, const Candidate& b) { return a.name < b.name; });
+  if (ignored > 0) log_info("rank: {} entries of {} are neither demo folders nor images; ignored", ignored, dir);
+  if (out.empty()) {
+    throw DataError(fmt::format("rank: no demo folders (frames/, video.mp4, last.png or trajectory.json inside) "
+                                "or image files in '{}'",
+                                dir));
+  }
+  return out;
+}
+
+// Competition ranks ("1224") of `key` over rows sorted so that `key` does not increase.
+template <typename Key>
+void assign_ranks(std::vector<Row*>& order, Key key, int64_t Row::*field) {
+  for (size_t i = 0; i < order.size(); ++i) {
+    order[i]->*field = (i > 0 && key(*order[i]) == key(*order[i - 1])) ? order[i - 1]->*field
+                                                                        : static_cast<int64_t>(i) + 1;
+  }
+}
+
+std::string cell(const std::string& s) {
+  std::string out;
+  for (char c : s) out += c == '|' ? std::string("\\|") : std::string(1, c);
+  return out;
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+std::string markdown_table(const std::vector<Row>& rows) {
+  std::string out = "| rank | demo | P(1) | logit diff | rank by logit diff |\n|---:|---|---:|---:|---:|\n";
+  for (const auto& r : rows) {
+    out += fmt::format("| {} | {} | {:.4f} | {:+.3f} | {} |\n", r.rank_p1, cell(r.item.name), r.score.p1,
+                       r.score.logit_diff, r.rank_logit);
+  }
+  return out;
+}
+
+std::string csv_table(const std::vector<Row>& rows) {
+  std::string out = "rank,demo,p1,logit_diff,rank_logit_diff,kind,path\n";
+  for (const auto& r : rows) {
+    out += fmt::format("{},{},{:.17g},{:.17g},{},{},{}\n", r.rank_p1, csv_field(r.item.name), r.score.p1,
+                       r.score.logit_diff, r.rank_logit, r.item.is_demo ? "demo" : "image", csv_field(r.item.path));
+  }
+  return out;
+}
+
+}  // namespace
+
+Action register_rank(CLI::App& app) {
+  auto* cmd = app.add_subcommand("rank", "rank demos by P(1) (and logit difference) for one motion description");
+  auto det = add_detector_options(cmd);
+  auto in = add_scoring_input_options(cmd);
+  auto o = std::make_shared<RankOptions>();
+  cmd->add_option("--task", o->task, "task instruction")->required();
+  cmd->add_option("--motion", o->motion, "the motion description to rank against")->required();
+  cmd->add_option("--demos", o->demos, "folder of demo folders and/or image files")->required();
+  cmd->add_option("--top", o->top, "show (and write) only the K best (default: all)");
+  cmd->add_option("--out", o->out, "also write the ranking to FILE.csv or FILE.md (atomically)");
+  cmd->add_flag("--strict", o->strict, "a demo that cannot be rendered is an error (default: skipped with a warning)");
+  return [det, in, o] {
+    const std::string ext = fs::path(o->out).extension().string();
+    if (!o->out.empty() && ext != ".csv" && ext != ".md") {
+      throw ConfigError(fmt::format("rank: --out '{}': expected a .csv or .md file name", o->out));
+    }
+    if (o->top < 0) throw ConfigError(fmt::format("rank: --top {} must be positive", o->top));
+    const auto candidates = list_candidates(o->demos);
+    auto session = open_detector(*det);
+    InputRenderer renderer(resolve_scoring_inputs(session, *in));
+    log_info("rank: {} candidates in {} ({})", candidates.size(), o->demos, renderer.inputs().origin);
+
+    std::vector<Row> rows;
+    int64_t skipped = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto last_report = t0;
+    const auto total = static_cast<int64_t>(candidates.size());
+    for (int64_t from = 0; from < total; from += in->batch_size) {
+      std::vector<train::Example> batch;
+      std::vector<Candidate> items;
+      for (int64_t i = from; i < std::min(total, from + in->batch_size); ++i) {
+        const auto& c = candidates[static_cast<size_t>(i)];
+        train::Example ex;
+        try {
+          ex.image = c.is_demo ? renderer.demo_folder(c.path) : renderer.image_file(c.path);
+        } catch (const DataError& e) {
+          if (o->strict) throw;
+          log_warn("rank: skipping {}: {}", c.name, e.what());
+          ++skipped;
+          continue;
+        }
+        ex.task = o->task;
+        ex.motion = o->motion;
+        batch.push_back(std::move(ex));
+        items.push_back(c);
+      }
+      if (!batch.empty()) {
+        const auto scored = train::score_examples(session.model, *session.builder, batch, in->batch_size);
+        for (size_t i = 0; i < scored.size(); ++i) rows.push_back({items[i], scored[i]});
+      }
+      const auto now = std::chrono::steady_clock::now();
+      const int64_t done = std::min(total, from + in->batch_size);
+      if (std::chrono::duration<double>(now - last_report).count() >= 2.0 || done == total) {
+        const double secs = std::chrono::duration<double>(now - t0).count();
+        const double rate = static_cast<double>(done) / std::max(secs, 1e-9);
+        log_info("rank: {}/{} demos scored ({:.1f}/s, ETA {:.0f}s)", done, total, rate,
+                 static_cast<double>(total - done) / std::max(rate, 1e-9));
+        last_report = now;
+      }
+    }
+    if (rows.empty()) throw DataError(fmt::format("rank: none of the {} candidates in '{}' could be scored", total, o->demos));
+
+    std::vector<Row*> order;
+    for (auto& r : rows) order.push_back(&r);
+    std::sort(order.begin(), order.end(), [](const Row* a, const Row* b) {
+      return a->score.logit_diff != b->score.logit_diff ? a->score.logit_diff > b->score.logit_diff
+                                                        : a->item.name < b->item.name;
+    });
+    assign_ranks(order, [](const Row& r) { return r.score.logit_diff; }, &Row::rank_logit);
+    // P(1) is monotone in the logit difference, so the same order sorts P(1) (ties where it saturates).
+    std::stable_sort(order.begin(), order.end(), [](const Row* a, const Row* b) { return a->score.p1 > b->score.p1; });
+    assign_ranks(order, [](const Row& r) { return r.score.p1; }, &Row::rank_p1);
+    std::vector<Row> ranked;
+    for (const Row* r : order) {
+      if (o->top > 0 && static_cast<int64_t>(ranked.size()) == o->top) break;
+      ranked.push_back(*r);
+    }
+
+    const std::string heading =
+        fmt::format("task: {}\nmotion: {}\nscored: {} of {} in {}{}\n", o->task, o->motion, rows.size(), total, o->demos,
+                    skipped > 0 ? fmt::format(" ({} skipped)", skipped) : "");
+    const std::string table = markdown_table(ranked);
+    std::printf("%s\n%s", heading.c_str(), table.c_str());
+    if (!o->out.empty()) {
+      write_text_atomically(o->out, ext == ".csv" ? csv_table(ranked) : heading + "\n" + table);
+      log_info("rank: wrote {}", o->out);
+    }
+  };
+}
+
+}  // namespace motif::cli
