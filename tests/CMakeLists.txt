@@ -41,4 +41,9 @@ motif_test(lora_tests
 
 motif_test(train_tests
   SRCS train/schedule_test.cpp train/train_config_test.cpp train/trainer_test.cpp train/group_batch_test.cpp
+       train/detector_test.cpp
   DEPS motif_train)
+
+motif_test(cli_tests
+  SRCS cli/detector_cli_test.cpp
+  DEPS motif_train motif_dataset nlohmann_json::nlohmann_json)
