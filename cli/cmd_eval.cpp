@@ -1,11 +1,12 @@
 // motif eval --run RUN | --model M --adapter A [--tokenizer T]  --shards DIR --split val|test
-//            [--threshold T] [--out DIR]
+//            [--threshold T] [--out DIR] [--feature-cache auto|off|require]
 #include <fmt/format.h>
 
 #include <cstdio>
 
 #include "cli/commands.h"
 #include "cli/detector_options.h"
+#include "data/pair_stream.h"
 #include "train/evaluation.h"
 #include "train/report.h"
 
@@ -21,8 +22,16 @@ Action register_eval(CLI::App& app) {
   cmd->add_option("--threshold", *threshold, "decide 1 when P(1) >= T (default: argmax)");
   cmd->add_option("--out", req->out_dir, "report folder (default: RUN/eval or ./eval)");
   cmd->add_option("--max-items", req->max_items, "evaluate at most this many pairs");
-  return [det, req, threshold] {
+  auto feature_cache = std::make_shared<std::string>();
+  cmd->add_option("--feature-cache", *feature_cache,
+                  "cached vision features (motif cache-features): auto, off or require "
+                  "(default: the run's data.use_feature_cache, else auto)");
+  return [det, req, threshold, feature_cache] {
     auto session = open_detector(*det);
+    if (!feature_cache->empty()) {
+      data::parse_feature_cache_use(*feature_cache, "--feature-cache");
+      session.config.data.use_feature_cache = *feature_cache;
+    }
     if (*threshold >= 0) req->threshold = *threshold;
     if (req->out_dir.empty()) req->out_dir = det->run.empty() ? "eval" : det->run + "/eval";
     const auto table = train::run_evaluation(session, *req);

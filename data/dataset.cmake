@@ -16,6 +16,7 @@ set(MOTIF_DATASET_SRCS
   shard_format.cpp
   shard_writer.cpp
   shard_reader.cpp
+  shard_features.cpp
   pair_stream.cpp
   build_shards.cpp
   shard_inspect.cpp

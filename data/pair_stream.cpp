@@ -8,6 +8,7 @@
 #include <set>
 
 #include "common/error.h"
+#include "common/log.h"
 #include "data/splitmix.h"
 #include "data/build_shards.h"
 #include "data/shard_reader.h"
@@ -30,6 +31,22 @@ void fisher_yates(std::vector<T>& v, std::mt19937_64& rng) {
 }
 
 }  // namespace
+
+FeatureCacheUse parse_feature_cache_use(const std::string& name, const std::string& where) {
+  if (name == "auto") return FeatureCacheUse::kAuto;
+  if (name == "off") return FeatureCacheUse::kOff;
+  if (name == "require") return FeatureCacheUse::kRequire;
+  throw ConfigError(fmt::format("{}: '{}' is not a feature cache mode (auto, off, require)", where, name));
+}
+
+const char* to_string(FeatureCacheUse use) {
+  switch (use) {
+    case FeatureCacheUse::kAuto: return "auto";
+    case FeatureCacheUse::kRequire: return "require";
+    case FeatureCacheUse::kOff: break;
+  }
+  return "off";
+}
 
 std::string StreamState::to_json() const {
   return nlohmann::json{{"epoch", epoch}, {"position", position}, {"fingerprint", fingerprint}}.dump();
@@ -69,6 +86,7 @@ PairStream::PairStream(const std::string& dir, PairStreamOptions options)
                                   paths_[s], r.header().representation, r.header().image_size,
                                   paths_[0], header_.representation, header_.image_size));
     }
+    shard_features_.push_back(r.features());
     auto idx = std::make_shared<ShardIndex>();
     idx->offsets = r.pair_offsets();
     const auto& sp = r.image_splits();
@@ -86,6 +104,7 @@ PairStream::PairStream(const std::string& dir, PairStreamOptions options)
     throw DataError(fmt::format("{}: no items with split '{}' (splits present: {})", dir,
                                 o.split, present));
   }
+  uses_features_ = decide_feature_use();
   fingerprint_ = fmt::format("seed={};split={};shuffle={};buffer={};mode={};rank={}/{};even={};"
                              "shards={};items={}", o.seed, o.split, o.shuffle, o.shuffle_buffer,
                              o.mode == StreamMode::kGroups ? "groups" : "pairs", o.rank,
@@ -95,6 +114,49 @@ PairStream::PairStream(const std::string& dir, PairStreamOptions options)
 }
 
 PairStream::~PairStream() { stop_worker(); }
+
+bool PairStream::decide_feature_use() const {
+  const auto& policy = options_.features;
+  if (policy.use == FeatureCacheUse::kOff) return false;
+  MOTIF_CHECK(!policy.vision_hash.empty() && policy.tokens > 0 && policy.dim > 0,
+              "PairStream: a feature cache policy needs the session's vision hash and feature shape");
+  size_t cached = 0;
+  std::string first_missing;
+  for (size_t s = 0; s < paths_.size(); ++s) {
+    const auto& f = shard_features_[s];
+    if (!f.present) {
+      if (first_missing.empty()) first_missing = paths_[s];
+      continue;
+    }
+    if (f.vision_hash != policy.vision_hash) {
+      throw DataError(fmt::format(
+          "{}: dataset {}: stale feature cache: re-run motif cache-features (expected vision hash {} "
+          "from this session's vision weights, found {} from '{}'; or set data.use_feature_cache: off)",
+          paths_[s], kVisionFeaturesDataset, policy.vision_hash, f.vision_hash, f.source));
+    }
+    if (f.tokens != policy.tokens || f.dim != policy.dim) {
+      throw DataError(fmt::format("{}: dataset {}: cached features are [{}, {}] per image but the model "
+                                  "expects [{}, {}]; re-run motif cache-features", paths_[s],
+                                  kVisionFeaturesDataset, f.tokens, f.dim, policy.tokens, policy.dim));
+    }
+    ++cached;
+  }
+  if (cached == paths_.size()) {
+    log_info("{}: using cached vision features ({} shards, hash {})", dir_, cached, policy.vision_hash);
+    return true;
+  }
+  if (policy.use == FeatureCacheUse::kRequire) {
+    throw DataError(fmt::format("{}: no cached vision features (data.use_feature_cache: require; {} of {} "
+                                "shards cached); run motif cache-features --shards {}", first_missing,
+                                cached, paths_.size(), dir_));
+  }
+  if (cached > 0) {
+    log_warn("{}: {} of {} shards have cached vision features (first without: {}); running the vision "
+             "tower for all — run motif cache-features to cache the rest", dir_, cached, paths_.size(),
+             first_missing);
+  }
+  return false;
+}
 
 void PairStream::compute_order(int epoch) {
   const auto& o = options_;
@@ -154,6 +216,7 @@ StreamItem PairStream::read_item(const Key& k) {
     g.shard = path;
     g.image_index = k.image;
     g.pairs = r.read_group_pairs(k.image);
+    if (uses_features_) g.features = r.read_features(k.image);
     return g;
   }
   Pair p;
@@ -162,6 +225,7 @@ StreamItem PairStream::read_item(const Key& k) {
   p.image_index = k.image;
   p.pair_index = k.pair;
   p.info = r.read_pair(k.pair);
+  if (uses_features_) p.features = r.read_features(k.image);
   return p;
 }
 

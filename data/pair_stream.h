@@ -10,6 +10,11 @@
 //   4. rank r of world_size w takes items r, r + w, r + 2w, ... (with even_split the tail is
 //      dropped so every rank yields exactly floor(n / w) items).
 // Only keys are shuffled; a background thread reads images and pairs ahead (prefetch queue).
+// Cached vision features (`motif cache-features`): with options.features.use auto/require, every
+// shard's cache is checked against the session's vision hash and [tokens, dim] at construction
+// (a mismatch is a DataError naming the shard: "stale feature cache: re-run motif cache-features");
+// when every shard has a matching cache, items carry it in `features` (auto falls back to pixels,
+// with a warning, when some shards have none; require makes that an error).
 // state() is (epoch, position); restore() resumes exactly there.
 //
 // Usage (trainer):
@@ -40,6 +45,19 @@ namespace motif::data {
 
 enum class StreamMode { kGroups, kPairs };
 
+// data.use_feature_cache: off (always run the tower), auto (use a complete matching cache),
+// require (error unless every shard has a matching cache).
+enum class FeatureCacheUse { kOff, kAuto, kRequire };
+FeatureCacheUse parse_feature_cache_use(const std::string& name, const std::string& where);
+const char* to_string(FeatureCacheUse use);
+
+// What cached features must match to stand in for the session's vision tower.
+struct FeatureCachePolicy {
+  FeatureCacheUse use = FeatureCacheUse::kOff;
+  std::string vision_hash;      // model::vision_hash_hex(vision_weights_hash(model)) of the session
+  int64_t tokens = 0, dim = 0;  // the model's [T, Dv] per image
+};
+
 struct PairStreamOptions {
   std::string split;          // only items of this split; "" = every split
   uint64_t seed = 0;
@@ -50,6 +68,7 @@ struct PairStreamOptions {
   int world_size = 1;
   bool even_split = true;     // every rank yields the same count (drop the tail)
   int prefetch = 64;          // items read ahead by the background thread
+  FeatureCachePolicy features;  // default: off (items carry no features)
 };
 
 // One image with all its pairs (1 positive + negatives, in storage order).
@@ -58,6 +77,7 @@ struct Group {
   std::string shard;
   int64_t image_index = 0;  // within the shard
   std::vector<PairInfo> pairs;
+  ImageFeatures features;   // cached [T, Dv] when the stream uses the cache, else empty
 };
 
 struct Pair {
@@ -66,6 +86,7 @@ struct Pair {
   int64_t image_index = 0;
   int64_t pair_index = 0;  // within the shard
   PairInfo info;
+  ImageFeatures features;   // cached [T, Dv] when the stream uses the cache, else empty
 };
 
 using StreamItem = std::variant<Group, Pair>;
@@ -101,6 +122,10 @@ class PairStream {
   int64_t total_items() const { return total_items_; }                  // all ranks, after split filter
   const ShardHeader& header() const { return header_; }
   const std::vector<std::string>& shards() const { return paths_; }
+  // Per shard (same order as shards()): its cached features, if any.
+  const std::vector<ShardFeatureInfo>& shard_features() const { return shard_features_; }
+  // True when items carry cached features (decided at construction from options.features).
+  bool uses_feature_cache() const { return uses_features_; }
 
  private:
   struct Key {
@@ -114,12 +139,15 @@ class PairStream {
   void stop_worker();
   void worker_loop(int64_t from, uint64_t generation);
   StreamItem read_item(const Key& k);
+  bool decide_feature_use() const;
 
   std::string dir_;
   PairStreamOptions options_;
   ShardHeader header_;
   std::vector<std::string> paths_;
   std::vector<std::shared_ptr<ShardIndex>> index_;
+  std::vector<ShardFeatureInfo> shard_features_;
+  bool uses_features_ = false;
   int64_t total_items_ = 0;
   std::string fingerprint_;
 

@@ -131,6 +131,17 @@ int64_t read_int_attr(const H5::H5Object& obj, const std::string& name) {
   return v;
 }
 
+void write_root_attrs(H5::H5File& f, const ShardHeader& header, int64_t num_images, int64_t num_pairs) {
+  write_attr(f, "schema_version", static_cast<int64_t>(kShardSchemaVersion));
+  write_attr(f, "representation", header.representation);
+  write_attr(f, "image_size", static_cast<int64_t>(header.image_size));
+  write_attr(f, "negatives", static_cast<int64_t>(header.negatives));
+  write_attr(f, "text_similarity", header.text_similarity);
+  write_attr(f, "created_by", header.created_by);
+  write_attr(f, "num_images", num_images);
+  write_attr(f, "num_pairs", num_pairs);
+}
+
 hsize_t length_1d(const H5::DataSet& ds, const std::string& what) {
   H5::DataSpace s = ds.getSpace();
   if (s.getSimpleExtentNdims() != 1) {

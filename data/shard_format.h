@@ -1,4 +1,4 @@
-// HDF5 shard schema, version 1 (documented for users in data/SHARDS.md). One shard holds a few
+// HDF5 shard schema, version 2 (documented for users in data/SHARDS.md). One shard holds a few
 // hundred demos: each rendered image once, and the demo's pairs (1 positive + N negatives)
 // referencing it. All strings are variable-length UTF-8; all datasets chunked + deflate.
 //
@@ -13,8 +13,14 @@
 //   /pairs/label              uint8 [P] (1 = the demo's own motion, 0 = negative)
 //   /pairs/similarity         float32 [P] (text similarity to the demo's own motion; 1 for it)
 //   /pairs/{task,motion,category,agent,demo_id,split}  str [P]
-//   /features                 group, reserved for cached vision-tower features per image
-//                             (attr status = "empty" until a later issue fills it)
+//   /features                 group, attr status = "empty" | "cached"
+//   /features/vision_features (v2, written by `motif cache-features`, data/shard_features.h)
+//                             [N, T, Dv] frozen-tower features per image: uint16 (bf16 bits) or
+//                             float32, chunk [1, T, Dv], Fletcher-32 checksummed; attrs dtype
+//                             ("bf16" | "f32"), tokens, dim, vision_hash (model/vision_hash.h),
+//                             source, created_by
+//
+// Version 1 = version 2 without /features/vision_features; this build reads both.
 #pragma once
 
 #include <H5Cpp.h>
@@ -26,7 +32,8 @@
 
 namespace motif::data {
 
-constexpr int kShardSchemaVersion = 1;
+constexpr int kShardSchemaVersion = 2;         // what this build writes
+constexpr int kOldestReadableShardSchemaVersion = 1;  // v1: no cached features
 
 // Per-shard constants, stored as root attributes.
 struct ShardHeader {
@@ -36,6 +43,28 @@ struct ShardHeader {
   int negatives = 10;
   std::string text_similarity = "tfidf-cosine";
   std::string created_by;
+};
+
+// The cached vision features of a shard (attributes of /features/vision_features).
+constexpr const char* kVisionFeaturesDataset = "/features/vision_features";
+struct ShardFeatureInfo {
+  bool present = false;
+  std::string dtype;        // "bf16" (stored as uint16 bit patterns) or "f32"
+  int64_t tokens = 0;       // T: image tokens per image (CLS dropped for strategy "default")
+  int64_t dim = 0;          // Dv: vision hidden size
+  std::string vision_hash;  // model::vision_hash_hex of the tower that produced them
+  std::string source;       // what produced them, e.g. "run out/demo/run" (informational)
+  int64_t element_size() const { return dtype == "bf16" ? 2 : 4; }
+  int64_t bytes_per_image() const { return tokens * dim * element_size(); }
+};
+
+// One image's cached features [tokens, dim], little-endian bf16 bits or float32 (per dtype).
+struct ImageFeatures {
+  std::string dtype;        // empty: no features
+  int64_t tokens = 0, dim = 0;
+  std::string vision_hash;
+  std::vector<uint8_t> bytes;
+  bool empty() const { return dtype.empty(); }
 };
 
 // The metadata of one pair (the image lives in the group / pair item that holds it).
@@ -70,6 +99,9 @@ std::vector<uint8_t> read_uint8(const H5::DataSet& ds, hsize_t begin, hsize_t co
 std::vector<float> read_float(const H5::DataSet& ds, hsize_t begin, hsize_t count);
 std::string read_string_attr(const H5::H5Object& obj, const std::string& name);
 int64_t read_int_attr(const H5::H5Object& obj, const std::string& name);
+
+// The root attributes of a shard: header (schema_version = kShardSchemaVersion) and counts.
+void write_root_attrs(H5::H5File& file, const ShardHeader& header, int64_t num_images, int64_t num_pairs);
 
 // Length of a 1-D dataset (throws a DataError naming `what` when it is not 1-D).
 hsize_t length_1d(const H5::DataSet& ds, const std::string& what);

@@ -31,6 +31,9 @@ ShardStats inspect_shards(const std::string& dir) {
     for (const auto& v : r.read_pair_strings("category")) ++s.pairs_per_category[v];
     for (const auto& v : r.read_pair_strings("agent")) ++s.pairs_per_agent[v];
     for (auto l : r.read_labels()) ++s.pairs_per_label[l ? "positive" : "negative"];
+    const auto& f = r.features();
+    ++s.feature_caches[f.present ? fmt::format("{} {} [{}, {}]", f.vision_hash, f.dtype, f.tokens, f.dim)
+                                 : std::string("none")];
   }
   return s;
 }
@@ -48,6 +51,7 @@ std::string stats_to_text(const ShardStats& s) {
   table("pairs per category", s.pairs_per_category);
   table("pairs per agent", s.pairs_per_agent);
   table("pairs per label", s.pairs_per_label);
+  table("shards per feature cache (vision hash, dtype, shape)", s.feature_caches);
   return out;
 }
 
@@ -59,7 +63,8 @@ std::string stats_to_json(const ShardStats& s) {
                       {"pairs_per_split", s.pairs_per_split},
                       {"pairs_per_category", s.pairs_per_category},
                       {"pairs_per_agent", s.pairs_per_agent},
-                      {"pairs_per_label", s.pairs_per_label}};
+                      {"pairs_per_label", s.pairs_per_label},
+                      {"shards_per_feature_cache", s.feature_caches}};
   return j.dump(2) + "\n";
 }
 

@@ -16,6 +16,8 @@ struct ShardStats {
   std::map<std::string, int64_t> images_per_split;
   std::map<std::string, int64_t> pairs_per_split, pairs_per_category, pairs_per_agent;
   std::map<std::string, int64_t> pairs_per_label;  // "positive" / "negative"
+  // Cached vision features (motif cache-features): "<hash> <dtype> [T, Dv]" -> shards; "none".
+  std::map<std::string, int64_t> feature_caches;
 };
 
 // Reads every shard of `dir` (metadata columns only). DataError when shards disagree on

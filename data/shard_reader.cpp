@@ -34,10 +34,17 @@ ShardReader::ShardReader(const std::string& path) : path_(path) {
   try {
     attr = "schema_version";
     header_.schema_version = static_cast<int>(h5::read_int_attr(*file_, attr));
-    if (header_.schema_version != kShardSchemaVersion) {
-      throw DataError(fmt::format("{}: schema_version {} but this build reads {}; rebuild the shards "
-                                  "with this version of `motif build-shards`", path,
-                                  header_.schema_version, kShardSchemaVersion));
+    if (header_.schema_version > kShardSchemaVersion) {
+      throw DataError(fmt::format("{}: schema_version {} is newer than this build reads ({} to {}); "
+                                  "update motif (or rebuild the shards with this version of "
+                                  "`motif build-shards`)", path, header_.schema_version,
+                                  kOldestReadableShardSchemaVersion, kShardSchemaVersion));
+    }
+    if (header_.schema_version < kOldestReadableShardSchemaVersion) {
+      throw DataError(fmt::format("{}: schema_version {} but this build reads {} to {}; rebuild the "
+                                  "shards with this version of `motif build-shards`", path,
+                                  header_.schema_version, kOldestReadableShardSchemaVersion,
+                                  kShardSchemaVersion));
     }
     attr = "representation";
     header_.representation = h5::read_string_attr(*file_, attr);
@@ -106,11 +113,97 @@ ShardReader::ShardReader(const std::string& path) : path_(path) {
                                                    num_pairs_, i));
     }
   }
+  open_features();
+}
+
+void ShardReader::open_features() {
+  const std::string name = kVisionFeaturesDataset;
+  bool exists = false;
+  try {
+    exists = file_->nameExists("features") && file_->openGroup("features").nameExists("vision_features");
+  } catch (const H5::Exception& e) {
+    fail(name, fmt::format("cannot look up ({})", e.getDetailMsg()));
+  }
+  if (!exists) return;
+  if (header_.schema_version < 2) fail(name, "present in a schema_version 1 shard (expected >= 2)");
+  features_ = open_ds(name);
+  std::string attr;
+  try {
+    attr = "dtype";
+    feature_info_.dtype = h5::read_string_attr(features_, attr);
+    attr = "tokens";
+    feature_info_.tokens = h5::read_int_attr(features_, attr);
+    attr = "dim";
+    feature_info_.dim = h5::read_int_attr(features_, attr);
+    attr = "vision_hash";
+    feature_info_.vision_hash = h5::read_string_attr(features_, attr);
+    attr = "source";
+    feature_info_.source = h5::read_string_attr(features_, attr);
+  } catch (const H5::Exception& e) {
+    fail(name, fmt::format("attribute '{}': missing or unreadable ({})", attr, e.getDetailMsg()));
+  }
+  if (feature_info_.dtype != "bf16" && feature_info_.dtype != "f32") {
+    fail(name, fmt::format("attribute dtype is '{}', expected bf16 or f32", feature_info_.dtype));
+  }
+  try {
+    const H5T_class_t cls = features_.getTypeClass();
+    const size_t size = features_.getDataType().getSize();
+    const bool ok = feature_info_.dtype == "bf16" ? (cls == H5T_INTEGER && size == 2)
+                                                  : (cls == H5T_FLOAT && size == 4);
+    if (!ok) {
+      fail(name, fmt::format("stored type (class {}, {} bytes) does not match dtype {}",
+                             static_cast<int>(cls), size, feature_info_.dtype));
+    }
+    H5::DataSpace s = features_.getSpace();
+    if (s.getSimpleExtentNdims() != 3) {
+      fail(name, fmt::format("expected 3 dimensions [N, T, Dv], got {}", s.getSimpleExtentNdims()));
+    }
+    hsize_t d[3] = {0, 0, 0};
+    s.getSimpleExtentDims(d);
+    if (d[0] != static_cast<hsize_t>(num_images_) || d[1] != static_cast<hsize_t>(feature_info_.tokens) ||
+        d[2] != static_cast<hsize_t>(feature_info_.dim)) {
+      fail(name, fmt::format("expected [{}, {}, {}] (num_images, tokens, dim), got [{}, {}, {}] "
+                             "(truncated? re-run motif cache-features)", num_images_,
+                             feature_info_.tokens, feature_info_.dim, d[0], d[1], d[2]));
+    }
+  } catch (const H5::Exception& e) {
+    fail(name, fmt::format("unreadable ({})", e.getDetailMsg()));
+  }
+  feature_info_.present = true;
+}
+
+ImageFeatures ShardReader::read_features(int64_t i) const {
+  const std::string name = kVisionFeaturesDataset;
+  if (!feature_info_.present) fail(name, "no cached features in this shard");
+  if (i < 0 || i >= num_images_) {
+    fail(name, fmt::format("image index {} out of range [0, {})", i, num_images_));
+  }
+  ImageFeatures out;
+  out.dtype = feature_info_.dtype;
+  out.tokens = feature_info_.tokens;
+  out.dim = feature_info_.dim;
+  out.vision_hash = feature_info_.vision_hash;
+  out.bytes.resize(static_cast<size_t>(feature_info_.bytes_per_image()));
+  Lock lock(h5::mutex());
+  try {
+    H5::DataSpace file = features_.getSpace();
+    const hsize_t start[3] = {static_cast<hsize_t>(i), 0, 0};
+    const hsize_t count[3] = {1, static_cast<hsize_t>(out.tokens), static_cast<hsize_t>(out.dim)};
+    file.selectHyperslab(H5S_SELECT_SET, count, start);
+    H5::DataSpace mem(3, count);
+    features_.read(out.bytes.data(),
+                   out.dtype == "bf16" ? H5::PredType::NATIVE_UINT16 : H5::PredType::NATIVE_FLOAT, mem, file);
+  } catch (const H5::Exception& e) {
+    fail(name, fmt::format("reading image {} failed (corrupt chunk or checksum mismatch?): {}", i,
+                           e.getDetailMsg()));
+  }
+  return out;
 }
 
 ShardReader::~ShardReader() {
   Lock lock(h5::mutex());
   images_ = H5::DataSet();
+  features_ = H5::DataSet();
   image_index_ = H5::DataSet();
   label_ = H5::DataSet();
   similarity_ = H5::DataSet();

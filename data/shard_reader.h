@@ -8,6 +8,7 @@
 //   ShardReader r("shards/shard-00000.h5");
 //   cv::Mat img = r.read_image(0);                // S x S x 3 RGB uint8
 //   auto pairs = r.read_group_pairs(0);           // all pairs of image 0
+//   if (r.features().present) auto f = r.read_features(0);  // [T, Dv] cached tower features
 #pragma once
 
 #include <H5Cpp.h>
@@ -41,6 +42,11 @@ class ShardReader {
   std::vector<std::string> read_demo_ids() const;
 
   cv::Mat read_image(int64_t i) const;
+
+  // Cached vision features (schema v2, `motif cache-features`): present() is false without them.
+  // Opening validates their attributes, stored type and shape [num_images, tokens, dim].
+  const ShardFeatureInfo& features() const { return feature_info_; }
+  ImageFeatures read_features(int64_t i) const;  // [tokens, dim] of image i
   PairInfo read_pair(int64_t j) const;
   std::vector<PairInfo> read_pairs(int64_t begin, int64_t count) const;
   std::vector<PairInfo> read_group_pairs(int64_t image) const;
@@ -50,13 +56,15 @@ class ShardReader {
 
  private:
   H5::DataSet open_ds(const std::string& name) const;
+  void open_features();
   [[noreturn]] void fail(const std::string& dataset, const std::string& what) const;
 
   std::string path_;
   std::unique_ptr<H5::H5File> file_;
   ShardHeader header_;
   int64_t num_images_ = 0, num_pairs_ = 0;
-  H5::DataSet images_, image_index_, label_, similarity_;
+  H5::DataSet images_, image_index_, label_, similarity_, features_;
+  ShardFeatureInfo feature_info_;
   H5::DataSet strings_[6];
   std::vector<std::string> image_splits_;
   std::vector<int64_t> offsets_;

@@ -82,14 +82,7 @@ void ShardWriter::finish() {
   std::lock_guard<std::recursive_mutex> lock(h5::mutex());
   try {
     H5::H5File& f = *file_;
-    h5::write_attr(f, "schema_version", static_cast<int64_t>(header_.schema_version));
-    h5::write_attr(f, "representation", header_.representation);
-    h5::write_attr(f, "image_size", static_cast<int64_t>(header_.image_size));
-    h5::write_attr(f, "negatives", static_cast<int64_t>(header_.negatives));
-    h5::write_attr(f, "text_similarity", header_.text_similarity);
-    h5::write_attr(f, "created_by", header_.created_by);
-    h5::write_attr(f, "num_images", num_images_);
-    h5::write_attr(f, "num_pairs", num_pairs());
+    h5::write_root_attrs(f, header_, num_images_, num_pairs());
     H5::Group meta = f.createGroup("image_meta");
     h5::write_strings(meta, "demo_id", demo_ids_);
     h5::write_strings(meta, "split", splits_);

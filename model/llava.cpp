@@ -59,7 +59,9 @@ LlavaOutput LlavaImpl::forward(const LlavaInputs& in, const ForwardOptions& opts
   if (in.vision_features.defined()) {
     check_shape(in.vision_features, {-1, config.image_tokens(), config.vision.hidden_size},
                 "vision_features");
-    out.vision_features = in.vision_features;
+    // Cached features (motif cache-features) enter in the dtype the tower computes in, so the
+    // rest of the forward sees what vision_features() would have returned.
+    out.vision_features = in.vision_features.to(vision_model->class_embedding.scalar_type());
   } else if (in.pixel_values.defined()) {
     // The tower is frozen in LLaVA/MotIF (spec §1.3): no graph unless a caller unfroze it.
     const bool frozen = !vision_model->class_embedding.requires_grad();

@@ -40,5 +40,5 @@ motif_test(lora_tests
   DEPS motif_lora motif_model)
 
 motif_test(train_tests
-  SRCS train/schedule_test.cpp train/train_config_test.cpp train/trainer_test.cpp
+  SRCS train/schedule_test.cpp train/train_config_test.cpp train/trainer_test.cpp train/feature_cache_test.cpp
   DEPS motif_train)

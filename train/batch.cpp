@@ -8,6 +8,12 @@
 
 namespace motif::train {
 
+at::Tensor model_pixel_values(const cv::Mat& image, int64_t size) {
+  cv::Mat img = image;
+  if (img.rows != size || img.cols != size) img = data::preprocess_u8(img, static_cast<int>(size));
+  return data::pixel_values(img);
+}
+
 PromptSettings prompt_settings(const std::string& system_name, const std::string& question_name,
                                const std::string& loss_name) {
   PromptSettings s;
@@ -38,16 +44,25 @@ Batch BatchBuilder::build(const std::vector<Example>& examples) const {
   const int64_t image_tokens = config_.image_tokens();
   const int64_t pad = config_.pad_token_id >= 0 ? config_.pad_token_id : 0;
   std::vector<data::PromptIds> prompts;
-  std::vector<at::Tensor> pixels;
+  std::vector<at::Tensor> pixels, features;
   int64_t max_len = 0;
+  const bool cached = examples.front().vision_features.defined();
   for (const auto& ex : examples) {
     const auto question = data::question_text(settings_.question, ex.task, ex.motion);
     const auto prompt = data::training_prompt(settings_.system, question, ex.label ? "1" : "0");
     prompts.push_back(data::tokenize_prompt(*tok_, prompt, config_.image_token_index));
     max_len = std::max<int64_t>(max_len, static_cast<int64_t>(prompts.back().ids.size()));
-    cv::Mat img = ex.image;
-    if (img.rows != size || img.cols != size) img = data::preprocess_u8(img, static_cast<int>(size));
-    pixels.push_back(data::pixel_values(img));
+    MOTIF_CHECK(ex.vision_features.defined() == cached,
+                "batch mixes examples with and without cached vision features (demo {})", ex.demo_id);
+    if (cached) {
+      const auto& f = ex.vision_features;
+      MOTIF_CHECK(f.dim() == 2 && f.size(0) == image_tokens && f.size(1) == config_.vision.hidden_size,
+                  "demo {}: cached vision features {} but the model expects [{}, {}]", ex.demo_id,
+                  c10::str(f.sizes()), image_tokens, config_.vision.hidden_size);
+      features.push_back(f.to(at::kFloat));
+      continue;
+    }
+    pixels.push_back(model_pixel_values(ex.image, size));
   }
   auto ids = at::full({batch, max_len}, pad, at::kLong);
   auto mask = at::zeros({batch, max_len}, at::kLong);
@@ -72,7 +87,11 @@ Batch BatchBuilder::build(const std::vector<Example>& examples) const {
   out.inputs.input_ids = ids;
   out.inputs.attention_mask = mask;
   out.inputs.labels = labels;
-  out.inputs.pixel_values = at::stack(pixels);
+  if (cached) {
+    out.inputs.vision_features = at::stack(features);  // [B, T, Dv]; forward casts to the tower dtype
+  } else {
+    out.inputs.pixel_values = at::stack(pixels);
+  }
   out.answer_positions = positions;
   out.answer_labels = answers;
   for (const auto& ex : examples) out.examples.push_back(&ex);

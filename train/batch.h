@@ -21,6 +21,7 @@ struct Example {
   std::string task, motion;
   int label = 0;  // 1: the trajectory follows the motion description
   std::string category, agent, split, demo_id;
+  at::Tensor vision_features;  // [T, Dv] cached tower features of `image` (undefined: run the tower)
 };
 
 enum class LossMode { kAnswer, kLlava };
@@ -38,6 +39,8 @@ struct Batch {
   std::vector<const Example*> examples;
 };
 
+// Every example with cached vision features: inputs.vision_features [B, T, Dv] (the tower is
+// skipped; pixel_values stays undefined); none: pixel_values [B, 3, S, S]. Mixing is an error.
 class BatchBuilder {
  public:
   BatchBuilder(std::shared_ptr<data::Tokenizer> tokenizer, const model::LlavaConfig& config,
@@ -51,6 +54,10 @@ class BatchBuilder {
   PromptSettings settings_;
   int64_t zero_id_, one_id_;
 };
+
+// pixel_values [3, S, S] of an RGB uint8 image at the model's image size S (resized when needed):
+// what BatchBuilder feeds the tower, and what `motif cache-features` caches the features of.
+at::Tensor model_pixel_values(const cv::Mat& image, int64_t size);
 
 PromptSettings prompt_settings(const std::string& system_name, const std::string& question_name,
                                const std::string& loss_name);

@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include "data/pair_stream.h"
+#include "train/feature_cache.h"
 
 namespace motif::train {
 
@@ -27,12 +28,14 @@ std::vector<Scored> score_batch(model::Llava& model, const BatchBuilder& builder
 std::vector<EvalRecord> evaluate_shards(model::Llava& model, const BatchBuilder& builder,
                                         const std::string& shards, const std::string& split,
                                         int64_t batch_size, int64_t max_items,
-                                        const std::function<void(int64_t, int64_t)>& progress) {
+                                        const std::function<void(int64_t, int64_t)>& progress,
+                                        const data::FeatureCachePolicy& features) {
   data::PairStreamOptions opts;
   opts.split = split;
   opts.shuffle = false;
   opts.even_split = false;
   opts.mode = data::StreamMode::kPairs;
+  opts.features = features;
   data::PairStream stream(shards, opts);
   stream.start_epoch(0);
   int64_t total = stream.size();
@@ -52,8 +55,7 @@ std::vector<EvalRecord> evaluate_shards(model::Llava& model, const BatchBuilder&
   while (static_cast<int64_t>(records.size() + examples.size()) < total) {
     auto pair = stream.next_pair();
     if (!pair) break;
-    examples.push_back({pair->image, pair->info.task, pair->info.motion, pair->info.label,
-                        pair->info.category, pair->info.agent, pair->info.split, pair->info.demo_id});
+    examples.push_back(example_from(*pair));
     if (static_cast<int64_t>(examples.size()) == batch_size) flush();
   }
   flush();

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "data/pair_stream.h"
 #include "model/llava.h"
 #include "train/batch.h"
 #include "train/metrics.h"
@@ -20,10 +21,12 @@ struct Scored {
 // Runs the model (no grad) with logits only at the answer positions.
 std::vector<Scored> score_batch(model::Llava& model, const BatchBuilder& builder, const Batch& batch);
 
-// Scores every example of a shard split; `progress` is called with (done, total).
+// Scores every example of a shard split; `progress` is called with (done, total). With a feature
+// cache policy (train/feature_cache.h) the shards' cached vision features replace the tower.
 std::vector<EvalRecord> evaluate_shards(model::Llava& model, const BatchBuilder& builder,
                                         const std::string& shards, const std::string& split,
                                         int64_t batch_size, int64_t max_items,
-                                        const std::function<void(int64_t, int64_t)>& progress = {});
+                                        const std::function<void(int64_t, int64_t)>& progress = {},
+                                        const data::FeatureCachePolicy& features = {});
 
 }  // namespace motif::train

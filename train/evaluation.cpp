@@ -8,6 +8,7 @@
 #include "common/error.h"
 #include "common/log.h"
 #include "train/detector.h"
+#include "train/feature_cache.h"
 #include "train/plot.h"
 #include "train/report.h"
 
@@ -16,6 +17,7 @@ namespace motif::train {
 MetricsTable run_evaluation(Session& session, const EvalRequest& req) {
   session.model->eval();
   if (session.adapter) session.adapter->set_training(false);
+  const auto features = feature_cache_policy(session);
   const auto t0 = std::chrono::steady_clock::now();
   auto last_report = t0;
   auto records = evaluate_shards(session.model, *session.builder, req.shards, req.split, req.batch_size,
@@ -26,7 +28,10 @@ MetricsTable run_evaluation(Session& session, const EvalRequest& req) {
                                    const double s = std::chrono::duration<double>(now - t0).count();
                                    log_info("eval {}: {}/{} pairs ({:.1f} pairs/s)", req.split, done, total,
                                             static_cast<double>(done) / std::max(s, 1e-9));
-                                 });
+                                 }, features);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  log_info("eval {}: scored {} pairs in {:.2f}s ({:.1f} pairs/s)", req.split, records.size(), seconds,
+           static_cast<double>(records.size()) / std::max(seconds, 1e-9));
   if (records.empty()) {
     throw DataError(fmt::format("{}: no \"{}\" pairs to evaluate", req.shards, req.split));
   }

@@ -30,6 +30,8 @@ void TrainConfig::validate() const {
   need(data.system_prompt == "curious_user" || data.system_prompt == "curious_human",
        "data.system_prompt", "expected curious_user or curious_human");
   need(data.question == "motif" || data.question == "fixture", "data.question", "expected motif or fixture");
+  need(data.use_feature_cache == "auto" || data.use_feature_cache == "off" || data.use_feature_cache == "require",
+       "data.use_feature_cache", "expected auto, off or require");
   need(train.batch_size > 0, "train.batch_size", "must be positive");
   need(train.grad_accum > 0, "train.grad_accum", "must be positive");
   need(train.epochs > 0 || train.max_steps > 0, "train.epochs", "give epochs > 0 or max_steps > 0");
@@ -102,6 +104,7 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
     r.get("shuffle_buffer", c.data.shuffle_buffer);
     r.get("system_prompt", c.data.system_prompt);
     r.get("question", c.data.question);
+    r.get("use_feature_cache", c.data.use_feature_cache);
     r.reject_unknown();
   }
   if (auto n = top.child("train")) {
@@ -187,7 +190,8 @@ std::string to_yaml(const TrainConfig& c) {
     << c.data.shards << YAML::Key << "train_split" << YAML::Value << c.data.train_split << YAML::Key
     << "val_split" << YAML::Value << c.data.val_split << YAML::Key << "shuffle_buffer" << YAML::Value
     << c.data.shuffle_buffer << YAML::Key << "system_prompt" << YAML::Value << c.data.system_prompt
-    << YAML::Key << "question" << YAML::Value << c.data.question << YAML::EndMap;
+    << YAML::Key << "question" << YAML::Value << c.data.question << YAML::Key << "use_feature_cache"
+    << YAML::Value << c.data.use_feature_cache << YAML::EndMap;
   e << YAML::Key << "train" << YAML::Value << YAML::BeginMap << YAML::Key << "batch_size" << YAML::Value
     << c.train.batch_size << YAML::Key << "grad_accum" << YAML::Value << c.train.grad_accum << YAML::Key
     << "epochs" << YAML::Value << c.train.epochs << YAML::Key << "max_steps" << YAML::Value << c.train.max_steps

@@ -58,6 +58,9 @@ struct DataSection {
   int64_t shuffle_buffer = 1024;
   std::string system_prompt = "curious_user";  // curious_user | curious_human
   std::string question = "motif";              // motif | fixture
+  // Cached vision features (motif cache-features): auto = use them when every shard has a cache of
+  // this session's vision weights, off = always run the tower, require = error without a cache.
+  std::string use_feature_cache = "auto";
 };
 
 struct TrainSection {

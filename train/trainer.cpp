@@ -15,6 +15,7 @@
 #include "lora/adapter_io.h"
 #include "model/safetensors.h"
 #include "train/detector.h"
+#include "train/feature_cache.h"
 #include "train/schedule.h"
 #include "train/session.h"
 
@@ -52,6 +53,8 @@ class Trainer {
     so.seed = cfg().train.seed;
     so.shuffle_buffer = static_cast<int>(cfg().data.shuffle_buffer);
     so.mode = data::StreamMode::kPairs;
+    feature_cache_ = feature_cache_policy(session_);
+    so.features = feature_cache_;
     stream_ = std::make_unique<data::PairStream>(cfg().data.shards, so);
     stream_->start_epoch(0);
     const int64_t per_step = cfg().train.batch_size * cfg().train.grad_accum;
@@ -206,8 +209,7 @@ class Trainer {
         stream_->start_epoch(++epoch_);
         continue;
       }
-      out.push_back({pair->image, pair->info.task, pair->info.motion, pair->info.label, pair->info.category,
-                     pair->info.agent, pair->info.split, pair->info.demo_id});
+      out.push_back(example_from(*pair));
     }
     return out;
   }
@@ -217,7 +219,7 @@ class Trainer {
     if (session_.adapter) session_.adapter->set_training(false);
     const auto t0 = Clock::now();
     auto records = evaluate_shards(session_.model, *session_.builder, cfg().data.shards, cfg().eval.split,
-                                   cfg().eval.batch_size, cfg().eval.max_items);
+                                   cfg().eval.batch_size, cfg().eval.max_items, {}, feature_cache_);
     if (session_.adapter) session_.adapter->set_training(true);
     if (records.empty()) {
       log_warn("eval: no \"{}\" pairs in {}; skipped", cfg().eval.split, cfg().data.shards);
@@ -293,6 +295,7 @@ class Trainer {
   std::unique_ptr<torch::optim::AdamW> optimizer_;
   std::vector<double> base_lrs_;
   std::unique_ptr<data::PairStream> stream_;
+  data::FeatureCachePolicy feature_cache_;  // cached vision features in place of the frozen tower
   int64_t step_ = 0, steps_per_epoch_ = 1, total_steps_ = 1;
   int epoch_ = 0;
   double current_lr_ = 0.0;

@@ -9,6 +9,7 @@
 #include "common/error.h"
 #include "data/manifest.h"
 #include "data/representation.h"
+#include "data/shard_format.h"
 #include "tests/support/test_support.h"
 
 namespace motif::data {
@@ -150,7 +151,8 @@ TEST(Cli, SynthBuildShardsInspect) {
                        "--representation {1} --negatives 4 --image-size 48 --negative-pool all", dir, rep));
   }
   const auto j = nlohmann::json::parse(run_ok(fmt::format("shards inspect {}/s-traj --json 2>/dev/null", dir)));
-  EXPECT_EQ(j["schema_version"], 1);
+  EXPECT_EQ(j["schema_version"], kShardSchemaVersion);
+  EXPECT_EQ(j["shards_per_feature_cache"]["none"], j["shards"]);
   EXPECT_EQ(j["representation"], "traj");
   EXPECT_EQ(j["image_size"], 48);
   EXPECT_EQ(j["images"], 27);

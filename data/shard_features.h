@@ -1,0 +1,51 @@
+// Adds cached vision-tower features (/features/vision_features, schema v2) to an existing shard
+// without ever leaving a half-written shard behind: the shard is copied object by object (H5Ocopy,
+// raw chunks, no recompression) to "<path>.features.tmp.<pid>" without its old /features group,
+// the features are written there image range by image range, and finish() renames the copy over
+// <path> (atomic on POSIX). A writer destroyed before finish() removes the copy; the original
+// shard is untouched until the rename. A v1 shard becomes v2; an existing cache is replaced.
+//
+// Usage (motif cache-features):
+//   ShardFeatureWriter w(path, header, num_images, num_pairs, info);  // info: dtype, tokens, dim, hash
+//   w.write(first_image, count, bytes);  // count images x [tokens, dim] in info.dtype, any order
+//   w.finish();                          // every image written once, then rename into place
+#pragma once
+
+#include <H5Cpp.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "data/shard_format.h"
+
+namespace motif::data {
+
+class ShardFeatureWriter {
+ public:
+  ShardFeatureWriter(std::string path, const ShardHeader& header, int64_t num_images,
+                     int64_t num_pairs, ShardFeatureInfo info);
+  ~ShardFeatureWriter();
+  ShardFeatureWriter(const ShardFeatureWriter&) = delete;
+  ShardFeatureWriter& operator=(const ShardFeatureWriter&) = delete;
+
+  // Images [first, first + count) from `data`: count * tokens * dim elements of info.dtype
+  // (bf16 as uint16 bit patterns), row-major.
+  void write(int64_t first, int64_t count, const void* data);
+
+  // Closes the copy and renames it over the shard; DataError unless every image was written.
+  void finish();
+
+  const std::string& temp_path() const { return tmp_; }
+
+ private:
+  std::string path_, tmp_;
+  ShardFeatureInfo info_;
+  int64_t num_images_ = 0;
+  std::vector<bool> written_;
+  std::unique_ptr<H5::H5File> file_;
+  H5::DataSet features_;
+};
+
+}  // namespace motif::data
