@@ -5,6 +5,7 @@
 #include "common/error.h"
 #include "data/pair_stream.h"
 #include "model/shared_prefix.h"
+#include "train/feature_cache.h"
 
 namespace motif::train {
 
@@ -63,12 +64,13 @@ std::vector<EvalRecord> evaluate_shards(model::Llava& model, const BatchBuilder&
                                         const std::string& shards, const std::string& split,
                                         int64_t batch_size, int64_t max_items,
                                         const std::function<void(int64_t, int64_t)>& progress,
-                                        bool shared_prefix) {
+                                        const data::FeatureCachePolicy& features, bool shared_prefix) {
   data::PairStreamOptions opts;
   opts.split = split;
   opts.shuffle = false;
   opts.even_split = false;
   opts.mode = shared_prefix ? data::StreamMode::kGroups : data::StreamMode::kPairs;
+  opts.features = features;
   data::PairStream stream(shards, opts);
   stream.start_epoch(0);
   int64_t total = 0;
@@ -96,16 +98,14 @@ std::vector<EvalRecord> evaluate_shards(model::Llava& model, const BatchBuilder&
     if (shared_prefix) {
       auto group = stream.next_group();
       if (!group) break;
-      for (const auto& info : group->pairs) {
+      for (size_t k = 0; k < group->pairs.size(); ++k) {
         if (pending() == total) break;
-        examples.push_back({group->image, info.task, info.motion, info.label, info.category, info.agent,
-                            info.split, info.demo_id});
+        examples.push_back(example_from(*group, k));
       }
     } else {
       auto pair = stream.next_pair();
       if (!pair) break;
-      examples.push_back({pair->image, pair->info.task, pair->info.motion, pair->info.label,
-                          pair->info.category, pair->info.agent, pair->info.split, pair->info.demo_id});
+      examples.push_back(example_from(*pair));
     }
     if (static_cast<int64_t>(examples.size()) >= batch_size) flush();
   }

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "data/pair_stream.h"
 #include "model/llava.h"
 #include "train/batch.h"
 #include "train/group_batch.h"
@@ -33,13 +34,15 @@ std::vector<Scored> score_examples(model::Llava& model, const BatchBuilder& buil
                                    const std::vector<Example>& examples, int64_t batch_size,
                                    const std::function<void(int64_t, int64_t)>& progress = {});
 
-// Scores every example of a shard split; `progress` is called with (done, total). With
+// Scores every example of a shard split; `progress` is called with (done, total). With a feature
+// cache policy (train/feature_cache.h) the shards' cached vision features replace the tower. With
 // shared_prefix each demo's pairs are scored as one group (same scores within 1e-5, faster);
 // batch_size then counts pairs, rounded up to whole groups.
 std::vector<EvalRecord> evaluate_shards(model::Llava& model, const BatchBuilder& builder,
                                         const std::string& shards, const std::string& split,
                                         int64_t batch_size, int64_t max_items,
                                         const std::function<void(int64_t, int64_t)>& progress = {},
+                                        const data::FeatureCachePolicy& features = {},
                                         bool shared_prefix = false);
 
 }  // namespace motif::train

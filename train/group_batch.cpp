@@ -72,14 +72,19 @@ GroupBatch build_group_batch(const BatchBuilder& builder, const std::vector<std:
       labels.push_back(members[k].label);
       out.examples.push_back(&members[k]);
     }
-    pixels.push_back(builder.pixel_values(members.front()));
+    const auto& cached = members.front().vision_features;  // [T, Dv] from the feature cache
+    pixels.push_back(cached.defined() ? cached.to(at::kFloat) : builder.pixel_values(members.front()));
+    if (g > 0 && cached.defined() != groups[0].front().vision_features.defined()) {
+      throw DataError(fmt::format("demo {}: batch mixes groups with and without cached vision features",
+                                  members.front().demo_id));
+    }
   }
   auto& in = out.inputs;
   in.prefix_ids = padded_rows(prefixes, pad, &in.prefix_mask);
   in.continuation_ids = padded_rows(continuations, pad, &in.continuation_mask);
   in.group_of_row = at::tensor(group_of_row, at::kLong);
   in.logit_positions = at::tensor(positions, at::kLong);
-  in.pixel_values = at::stack(pixels);
+  (groups.front().front().vision_features.defined() ? in.vision_features : in.pixel_values) = at::stack(pixels);
   out.answer_labels = at::tensor(labels, at::kLong);
   return out;
 }

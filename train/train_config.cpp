@@ -32,6 +32,8 @@ void TrainConfig::validate() const {
   need(train.batch_mode == "pairs" || train.batch_mode == "groups", "train.batch_mode", "expected pairs or groups");
   need(train.batch_mode == "pairs" || train.loss == "answer", "train.batch_mode",
        "groups train the answer loss only (set train.loss: answer)");
+  need(data.use_feature_cache == "auto" || data.use_feature_cache == "off" || data.use_feature_cache == "require",
+       "data.use_feature_cache", "expected auto, off or require");
   need(train.batch_size > 0, "train.batch_size", "must be positive");
   need(train.grad_accum > 0, "train.grad_accum", "must be positive");
   need(train.epochs > 0 || train.max_steps > 0, "train.epochs", "give epochs > 0 or max_steps > 0");
@@ -108,6 +110,7 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
     r.get("shuffle_buffer", c.data.shuffle_buffer);
     r.get("system_prompt", c.data.system_prompt);
     r.get("question", c.data.question);
+    r.get("use_feature_cache", c.data.use_feature_cache);
     r.reject_unknown();
   }
   if (auto n = top.child("train")) {
@@ -206,7 +209,8 @@ std::string to_yaml(const TrainConfig& c) {
     << c.data.shards << YAML::Key << "train_split" << YAML::Value << c.data.train_split << YAML::Key
     << "val_split" << YAML::Value << c.data.val_split << YAML::Key << "shuffle_buffer" << YAML::Value
     << c.data.shuffle_buffer << YAML::Key << "system_prompt" << YAML::Value << c.data.system_prompt
-    << YAML::Key << "question" << YAML::Value << c.data.question << YAML::EndMap;
+    << YAML::Key << "question" << YAML::Value << c.data.question << YAML::Key << "use_feature_cache"
+    << YAML::Value << c.data.use_feature_cache << YAML::EndMap;
   e << YAML::Key << "train" << YAML::Value << YAML::BeginMap << YAML::Key << "batch_mode" << YAML::Value
     << c.train.batch_mode << YAML::Key << "batch_size" << YAML::Value
     << c.train.batch_size << YAML::Key << "grad_accum" << YAML::Value << c.train.grad_accum << YAML::Key

@@ -17,6 +17,7 @@
 #include "model/shared_prefix.h"
 #include "train/detector.h"
 #include "train/group_batch.h"
+#include "train/feature_cache.h"
 #include "train/schedule.h"
 #include "train/session.h"
 
@@ -54,6 +55,8 @@ class Trainer {
     so.seed = cfg().train.seed;
     so.shuffle_buffer = static_cast<int>(cfg().data.shuffle_buffer);
     so.mode = groups() ? data::StreamMode::kGroups : data::StreamMode::kPairs;
+    feature_cache_ = feature_cache_policy(session_);
+    so.features = feature_cache_;
     stream_ = std::make_unique<data::PairStream>(cfg().data.shards, so);
     stream_->start_epoch(0);
     const int64_t per_step = cfg().train.batch_size * cfg().train.grad_accum;
@@ -231,8 +234,7 @@ class Trainer {
         stream_->start_epoch(++epoch_);
         continue;
       }
-      out.push_back({pair->image, pair->info.task, pair->info.motion, pair->info.label, pair->info.category,
-                     pair->info.agent, pair->info.split, pair->info.demo_id});
+      out.push_back(example_from(*pair));
     }
     return out;
   }
@@ -247,10 +249,7 @@ class Trainer {
         continue;
       }
       auto& members = out.emplace_back();
-      for (const auto& info : group->pairs) {
-        members.push_back({group->image, info.task, info.motion, info.label, info.category, info.agent,
-                           info.split, info.demo_id});
-      }
+      for (size_t k = 0; k < group->pairs.size(); ++k) members.push_back(example_from(*group, k));
     }
     return out;
   }
@@ -260,7 +259,8 @@ class Trainer {
     if (session_.adapter) session_.adapter->set_training(false);
     const auto t0 = Clock::now();
     auto records = evaluate_shards(session_.model, *session_.builder, cfg().data.shards, cfg().eval.split,
-                                   cfg().eval.batch_size, cfg().eval.max_items, {}, cfg().eval.shared_prefix);
+                                   cfg().eval.batch_size, cfg().eval.max_items, {}, feature_cache_,
+                                   cfg().eval.shared_prefix);
     if (session_.adapter) session_.adapter->set_training(true);
     if (records.empty()) {
       log_warn("eval: no \"{}\" pairs in {}; skipped", cfg().eval.split, cfg().data.shards);
@@ -336,6 +336,7 @@ class Trainer {
   std::unique_ptr<torch::optim::AdamW> optimizer_;
   std::vector<double> base_lrs_;
   std::unique_ptr<data::PairStream> stream_;
+  data::FeatureCachePolicy feature_cache_;  // cached vision features in place of the frozen tower
   int64_t step_ = 0, steps_per_epoch_ = 1, total_steps_ = 1;
   int64_t samples_ = 0;  // prompts trained on in this process (for samples/s)
   int epoch_ = 0;
