@@ -3,7 +3,7 @@ set(MOTIF_DATASET_CLI_SRCS cmd_synth.cpp cmd_build_shards.cpp cmd_shards.cpp cmd
 add_executable(motif
   main.cpp commands.cpp model_options.cpp forward_runner.cpp detector_options.cpp
   cmd_inspect.cpp cmd_forward.cpp cmd_convert.cpp cmd_merge.cpp cmd_tokenize.cpp cmd_preprocess.cpp
-  cmd_train.cpp cmd_eval.cpp
+  cmd_train.cpp cmd_eval.cpp cmd_sweep.cpp
   ${MOTIF_DATASET_CLI_SRCS})
 target_link_libraries(motif PRIVATE motif_train motif_lora motif_model motif_data motif_dataset
                       CLI11::CLI11 motif_warnings)

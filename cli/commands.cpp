@@ -30,6 +30,7 @@ void register_all(CLI::App& app) {
   add(app, register_shards);
   add(app, register_render);
   add(app, register_merge);
+  add(app, register_sweep);
 }
 
 void run_selected(CLI::App& app) {

@@ -26,5 +26,6 @@ Action register_build_shards(CLI::App& app);
 Action register_shards(CLI::App& app);
 Action register_render(CLI::App& app);
 Action register_merge(CLI::App& app);
+Action register_sweep(CLI::App& app);
 
 }  // namespace motif::cli

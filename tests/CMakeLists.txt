@@ -42,3 +42,9 @@ motif_test(lora_tests
 motif_test(train_tests
   SRCS train/schedule_test.cpp train/train_config_test.cpp train/trainer_test.cpp
   DEPS motif_train)
+
+set(MOTIF_SWEEP_TEST_SRCS train/robot_subsets_test.cpp train/sweep_config_test.cpp)
+set_source_files_properties(${MOTIF_SWEEP_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_test(sweep_tests
+  SRCS ${MOTIF_SWEEP_TEST_SRCS} train/sweep_test.cpp
+  DEPS motif_train)

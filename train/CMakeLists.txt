@@ -1,6 +1,7 @@
 include(${CMAKE_CURRENT_LIST_DIR}/metrics.cmake)
 motif_library(motif_train
   SRCS train_config.cpp schedule.cpp batch.cpp detector.cpp session.cpp trainer.cpp evaluation.cpp
+       robot_subsets.cpp sweep_config.cpp sweep_report.cpp sweep.cpp
   DEPS motif_train_metrics motif_lora motif_dataset motif_data motif_model motif_common
        nlohmann_json::nlohmann_json yaml-cpp)
-set_source_files_properties(train_config.cpp schedule.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+set_source_files_properties(train_config.cpp schedule.cpp robot_subsets.cpp sweep_config.cpp sweep_report.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
