@@ -1,5 +1,6 @@
 # The co-training study on the embedded demo model (configs/demo.yaml, random init) and `motif synth`
-# data: runs offline in minutes on 2 cores (measured figure in README "Ablations: motif sweep").
+# data, 150 steps per cell: 21 min wall for the 7 cells on the 2-core machine under load ~8.5
+# (README "Ablations: motif sweep"); raise train.max_steps and seeds for a real study.
 #   motif sweep --config configs/ablations/cotrain-synth.yaml
 # 140 + 140 synthetic demos give 105 human and 105 robot training demos (val 28, test 42 demos).
 kind: cotrain
@@ -10,9 +11,9 @@ shards: {representation: traj, negatives: 10, image_size: 56, negative_pool: spl
 run:
   config: configs/demo.yaml
   overrides:
-    train: {max_steps: 300, threads: 1, log_every: 50}
-    eval: {every_steps: 300, max_items: 64}   # only at the end
-    checkpoint: {every_steps: 100, keep_last: 1}
+    train: {max_steps: 150, threads: 1, log_every: 50}
+    eval: {every_steps: 150, max_items: 64}   # only at the end
+    checkpoint: {every_steps: 50, keep_last: 1}
 cells:
   - {human: true, robot: 0}
   - {human: false, robot: 20}

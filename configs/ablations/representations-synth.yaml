@@ -10,8 +10,8 @@ representations: [raw, storyboard-2, storyboard-4, storyboard-9, flow, traj]
 run:
   config: configs/demo.yaml
   overrides:
-    train: {max_steps: 200, threads: 1, log_every: 50}
-    eval: {every_steps: 200, max_items: 64}   # only at the end
-    checkpoint: {every_steps: 100, keep_last: 1}
+    train: {max_steps: 100, threads: 1, log_every: 50}
+    eval: {every_steps: 100, max_items: 64}   # only at the end
+    checkpoint: {every_steps: 50, keep_last: 1}
 seeds: [0]
 eval: {val_split: val, test_split: test, adapter: final, batch_size: 64}
