@@ -34,6 +34,7 @@ void register_all(CLI::App& app) {
   add(app, register_merge);
   add(app, register_bench);
   add(app, register_cache_features);
+  add(app, register_sweep);
 }
 
 void run_selected(CLI::App& app) {

@@ -47,3 +47,9 @@ motif_test(train_tests
 motif_test(cli_tests
   SRCS cli/detector_cli_test.cpp
   DEPS motif_train motif_dataset nlohmann_json::nlohmann_json)
+
+set(MOTIF_SWEEP_TEST_SRCS train/robot_subsets_test.cpp train/sweep_config_test.cpp)
+set_source_files_properties(${MOTIF_SWEEP_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_test(sweep_tests
+  SRCS ${MOTIF_SWEEP_TEST_SRCS} train/sweep_test.cpp
+  DEPS motif_train)
