@@ -100,7 +100,9 @@ Session open_run(const std::string& run_dir, bool best) {
   config.lora.enabled = has_adapter;
   if (config.train.threads > 0) configure_threads(static_cast<int>(config.train.threads));
   Session s = open_session(config, has_adapter ? adapter_dir : "");
-  const auto trained = run_dir + "/trainable.safetensors";
+  // The best step's fully trained base tensors when it saved them (else the final ones).
+  const auto best_trained = run_dir + "/best/trainable.safetensors";
+  const auto trained = best && std::filesystem::exists(best_trained) ? best_trained : run_dir + "/trainable.safetensors";
   if (std::filesystem::exists(trained)) {
     auto f = model::SafetensorsFile::open(trained);
     auto params = s.model->named_parameters(/*recurse=*/true);

@@ -282,6 +282,11 @@ class Trainer {
     if (value && (!best_metric_ || *value > *best_metric_)) {
       best_metric_ = *value;
       if (session_.adapter) lora::save_adapter(run_dir_ + "/best", *session_.adapter, session_.model);
+      // Base tensors trained in full (the random-init demo) belong to the best step too.
+      if (cfg().trainable.vision_tower || cfg().trainable.language_model) {
+        fs::create_directories(run_dir_ + "/best");
+        write_trainable(run_dir_ + "/best/trainable.safetensors", false);
+      }
       log_info("new best {} {:.4f} at step {} → {}/best", cfg().eval.metric, *value, step_, run_dir_);
     }
     session_.model->train();

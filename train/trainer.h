@@ -7,7 +7,8 @@
 //   RUN/checkpoints/step-NNNNNNN/   trainable.safetensors, optimizer.pt, state.json (+ adapter/)
 //   RUN/adapter/                    final PEFT adapter (adapter_config.json, adapter_model.safetensors,
 //                                   non_lora_trainables.safetensors)
-//   RUN/best/                       adapter with the best eval metric
+//   RUN/best/                       adapter with the best eval metric (+ trainable.safetensors when
+//                                   base tensors train in full)
 #pragma once
 
 #include <string>
