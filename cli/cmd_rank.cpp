@@ -11,6 +11,7 @@
 #include <filesystem>
 
 #include "cli/commands.h"
+#include "train/report.h"
 #include "cli/detector_options.h"
 #include "cli/scoring_inputs.h"
 #include "common/atomic_file.h"
@@ -73,23 +74,10 @@ void assign_ranks(std::vector<Row*>& order, Key key, int64_t Row::*field) {
   }
 }
 
-std::string cell(const std::string& s) {
-  std::string out;
-  for (char c : s) out += c == '|' ? std::string("\\|") : std::string(1, c);
-  return out;
-}
-
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
-
 std::string markdown_table(const std::vector<Row>& rows) {
   std::string out = "| rank | demo | P(1) | logit diff | rank by logit diff |\n|---:|---|---:|---:|---:|\n";
   for (const auto& r : rows) {
-    out += fmt::format("| {} | {} | {:.4f} | {:+.3f} | {} |\n", r.rank_p1, cell(r.item.name), r.score.p1,
+    out += fmt::format("| {} | {} | {:.4f} | {:+.3f} | {} |\n", r.rank_p1, train::markdown_cell(r.item.name), r.score.p1,
                        r.score.logit_diff, r.rank_logit);
   }
   return out;
@@ -98,8 +86,8 @@ std::string markdown_table(const std::vector<Row>& rows) {
 std::string csv_table(const std::vector<Row>& rows) {
   std::string out = "rank,demo,p1,logit_diff,rank_logit_diff,kind,path\n";
   for (const auto& r : rows) {
-    out += fmt::format("{},{},{:.17g},{:.17g},{},{},{}\n", r.rank_p1, csv_field(r.item.name), r.score.p1,
-                       r.score.logit_diff, r.rank_logit, r.item.is_demo ? "demo" : "image", csv_field(r.item.path));
+    out += fmt::format("{},{},{:.17g},{:.17g},{},{},{}\n", r.rank_p1, train::csv_field(r.item.name), r.score.p1,
+                       r.score.logit_diff, r.rank_logit, r.item.is_demo ? "demo" : "image", train::csv_field(r.item.path));
   }
   return out;
 }

@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "cli/commands.h"
+#include "train/report.h"
 #include "cli/detector_options.h"
 #include "cli/scoring_inputs.h"
 #include "common/error.h"
@@ -23,17 +24,6 @@ struct ScoreOptions {
   double threshold = 0.5;
   bool json = false;
 };
-
-// Markdown escapes for a table cell.
-std::string cell(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '|') out += "\\|";
-    else if (c == '\n') out += ' ';
-    else out += c;
-  }
-  return out;
-}
 
 }  // namespace
 
@@ -101,7 +91,7 @@ Action register_score(CLI::App& app) {
     out += fmt::format("task: {}\ndecision: {}\n\n", o->task, rule.describe());
     out += "| motion | P(1) | logit diff | decision |\n|---|---:|---:|---:|\n";
     for (size_t i = 0; i < scored.size(); ++i) {
-      out += fmt::format("| {} | {:.4f} | {:+.3f} | {} |\n", cell(o->motions[i]), scored[i].p1, scored[i].logit_diff,
+      out += fmt::format("| {} | {:.4f} | {:+.3f} | {} |\n", train::markdown_cell(o->motions[i]), scored[i].p1, scored[i].logit_diff,
                          rule.decide(scored[i].p1));
     }
     std::printf("%s", out.c_str());

@@ -23,21 +23,6 @@ std::string format_optional(const std::optional<double>& v, const TableStyle& st
   return v ? format_value(*v, style) : std::string(kNa);
 }
 
-// A table cell must not contain '|' or a newline.
-std::string markdown_cell(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    if (c == '|') {
-      out += "\\|";
-    } else if (c == '\n' || c == '\r') {
-      out += ' ';
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
 std::string markdown_row(const std::vector<std::string>& cells) {
   std::string out = "|";
   for (const auto& c : cells) out += " " + c + " |";
@@ -50,13 +35,6 @@ std::string markdown_header(const std::vector<std::string>& names) {
   out += "|";
   for (size_t i = 0; i < names.size(); ++i) out += i == 0 ? " :--- |" : " ---: |";
   return out + "\n";
-}
-
-std::string csv_field(const std::string& text) {
-  if (text.find_first_of(",\"\n\r") == std::string::npos) return text;
-  std::string out = "\"";
-  for (char c : text) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
 }
 
 std::string csv_optional(const std::optional<double>& v) { return v ? fmt::format("{}", *v) : ""; }
@@ -105,6 +83,28 @@ std::vector<std::string> seed_cells(const std::vector<SeedResult>& seeds, const 
 }
 
 }  // namespace
+
+std::string markdown_cell(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '|') {
+      out += "\\|";
+    } else if (c == '\n' || c == '\r') {
+      out += ' ';
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+std::string csv_field(const std::string& text) {
+  if (text.find_first_of(",\"\n\r") == std::string::npos) return text;
+  std::string out = "\"";
+  for (char c : text) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
 
 std::string metrics_markdown(const MetricsTable& table, const TableStyle& style) {
   std::string out = markdown_header(

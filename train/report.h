@@ -19,6 +19,11 @@
 
 namespace motif::train {
 
+// One Markdown table cell: '|' escaped, newlines as spaces.
+std::string markdown_cell(const std::string& text);
+// One CSV field, quoted (with "" for ") when it holds a comma, quote or newline.
+std::string csv_field(const std::string& text);
+
 struct TableStyle {
   int decimals = 3;      // digits after the point
   bool percent = false;  // show 0.912 as 91.2 (with decimals - 2 digits, at least 0)
