@@ -1,4 +1,4 @@
-// motif bench --config FILE [--mode train|score] [--group K] [--no-share] [--steps N] [--shards DIR]
+// motif bench --config FILE [--mode train|score] [--group K] [--no-share] [--steps N] [--shards DIR] [--profile]
 //             [--set k=v ...]
 // Times training or scoring steps at a bench config's shapes against this run's GEMM peak.
 #include <cstdio>
@@ -25,6 +25,7 @@ Action register_bench(CLI::App& app) {
                 "run each group's prompts as full sequences (the baseline for the sharing gain)");
   cmd->add_option("--steps", a->options.steps, "measured steps (default bench.steps)");
   cmd->add_option("--shards", a->options.shards, "take images from these shards through the prefetching reader");
+  cmd->add_flag("--profile", a->options.profile, "rank the measured steps' operators by self time");
   cmd->add_option("--set", a->sets, "override a key: --set train.bf16=true (repeatable)");
   return [a] {
     const auto config = train::load_train_config(a->config, a->sets);

@@ -5,10 +5,29 @@
 #include <limits>
 
 #include "common/error.h"
+#include "model/attention.h"
 #include "model/gradient_checkpoint.h"
 #include "model/rotary.h"
 
 namespace motif::model {
+namespace {
+
+// x [B, T, ...] -> [B, 1, ...]: row b's position index[b].
+at::Tensor select_positions(const at::Tensor& x, const at::Tensor& index) {
+  const int64_t batch = x.size(0);
+  std::vector<int64_t> shape(x.sizes().begin(), x.sizes().end());
+  shape[1] = 1;
+  std::vector<int64_t> index_shape(x.dim(), 1);
+  index_shape[0] = batch;
+  return x.gather(1, index.to(at::kLong).view(index_shape).expand(shape));
+}
+
+// The value masked scores get: the dtype's lowest, as transformers uses (finfo.min).
+double mask_lowest(c10::ScalarType dtype) {
+  return dtype == at::kBFloat16 ? -3.3895313892515355e38 : static_cast<double>(std::numeric_limits<float>::lowest());
+}
+
+}  // namespace
 
 LlamaAttentionImpl::LlamaAttentionImpl(const LlamaConfig& c, const at::TensorOptions& o)
     : n_heads(c.num_attention_heads), n_kv_heads(c.num_key_value_heads), head_dim(c.head_dim()) {
@@ -27,31 +46,39 @@ LayerKV LlamaAttentionImpl::keys_values(const at::Tensor& h, const at::Tensor& c
 
 at::Tensor LlamaAttentionImpl::forward(const at::Tensor& h, const at::Tensor& cos,
                                        const at::Tensor& sin, const at::Tensor& mask,
-                                       const LayerKV* prefix, LayerKV* kv_out) {
+                                       const LayerContext& ctx, LayerKV* kv_out) {
   const int64_t batch = h.size(0), seq_len = h.size(1);
   // (B, T, H·d) -> (B, T, H, d) -> (B, H, T, d)
-  auto q = q_proj->forward(h).view({batch, seq_len, n_heads, head_dim}).transpose(1, 2);
   auto k = k_proj->forward(h).view({batch, seq_len, n_kv_heads, head_dim}).transpose(1, 2);
   auto v = v_proj->forward(h).view({batch, seq_len, n_kv_heads, head_dim}).transpose(1, 2);
-  q = apply_rope(q, cos, sin);
   k = apply_rope(k, cos, sin);
   if (kv_out != nullptr) *kv_out = {k, v};
-  if (prefix != nullptr) {
-    // Prefix [1 or B, Hkv, Tp, d] is shared by every row of the batch.
-    k = at::cat({prefix->k.expand({batch, -1, -1, -1}), k}, 2);
-    v = at::cat({prefix->v.expand({batch, -1, -1, -1}), v}, 2);
+  at::Tensor hq = h, cos_q = cos, sin_q = sin, m = mask;
+  if (ctx.query_index.defined()) {  // answer-only: one query row per batch row
+    hq = select_positions(h, ctx.query_index);
+    cos_q = select_positions(cos, ctx.query_index);
+    sin_q = select_positions(sin, ctx.query_index);
+    if (mask.defined()) {
+      auto rows = ctx.query_index.to(at::kLong).view({batch, 1, 1, 1}).expand({batch, mask.size(1), 1, mask.size(3)});
+      m = mask.expand({batch, mask.size(1), mask.size(2), mask.size(3)}).gather(2, rows);
+    }
   }
-  if (n_kv_heads != n_heads) {  // grouped-query attention: repeat each kv head
-    const int64_t rep = n_heads / n_kv_heads;
-    k = k.repeat_interleave(rep, 1);
-    v = v.repeat_interleave(rep, 1);
+  const int64_t q_len = hq.size(1);
+  auto q = q_proj->forward(hq).view({batch, q_len, n_heads, head_dim}).transpose(1, 2);
+  // The 1/sqrt(d) of the scores, applied to the (T x d) queries instead of the (T x S) scores.
+  q = apply_rope(q, cos_q, sin_q).mul_(1.0 / std::sqrt(static_cast<double>(head_dim)));
+  at::Tensor out;  // (B, Tq, H·d)
+  if (ctx.grouped) {
+    MOTIF_CHECK(ctx.prefix != nullptr, "grouped attention needs a prefix");
+    out = grouped_prefix_attention(q, k, v, m, ctx.prefix->k, ctx.prefix->v, ctx.prefix_bias);
+  } else {
+    if (ctx.prefix != nullptr) {
+      // Prefix [1 or B, Hkv, Tp, d] in front of every row's own keys.
+      k = at::cat({ctx.prefix->k.expand({batch, -1, -1, -1}), k}, 2);
+      v = at::cat({ctx.prefix->v.expand({batch, -1, -1, -1}), v}, 2);
+    }
+    out = eager_attention(q, k, v, m);
   }
-  // Eager attention: scores in the activation dtype, softmax in float32 (transformers 4.40).
-  auto scores = at::matmul(q, k.transpose(2, 3)) / std::sqrt(static_cast<double>(head_dim));
-  scores = scores + mask.to(scores.scalar_type());
-  auto probs = at::softmax(scores, -1, at::kFloat).to(q.scalar_type());
-  auto out = at::matmul(probs, v);                                   // (B, H, T, d)
-  out = out.transpose(1, 2).reshape({batch, seq_len, n_heads * head_dim});
   return o_proj->forward(out);
 }
 
@@ -75,8 +102,9 @@ LlamaDecoderLayerImpl::LlamaDecoderLayerImpl(const LlamaConfig& c, const at::Ten
 
 at::Tensor LlamaDecoderLayerImpl::forward(const at::Tensor& x, const at::Tensor& cos,
                                           const at::Tensor& sin, const at::Tensor& mask,
-                                          const LayerKV* prefix, LayerKV* kv_out) {
-  auto h = x + self_attn->forward(input_layernorm->forward(x), cos, sin, mask, prefix, kv_out);
+                                          const LayerContext& ctx, LayerKV* kv_out) {
+  const auto residual = ctx.query_index.defined() ? select_positions(x, ctx.query_index) : x;
+  auto h = residual + self_attn->forward(input_layernorm->forward(x), cos, sin, mask, ctx, kv_out);
   return h + mlp->forward(post_attention_layernorm->forward(h));
 }
 
@@ -97,32 +125,38 @@ at::Tensor LlamaModelImpl::forward(const at::Tensor& inputs_embeds, const at::Te
   if (opts.kv_out != nullptr) opts.kv_out->assign(layer_list.size(), LayerKV{});
   auto h = inputs_embeds;
   for (size_t i = 0; i < layer_list.size(); ++i) {
-    const LayerKV* prefix = opts.prefix != nullptr ? &(*opts.prefix)[i] : nullptr;
+    const bool last = i + 1 == layer_list.size();
+    LayerContext ctx;
+    ctx.prefix = opts.prefix != nullptr ? &(*opts.prefix)[i] : nullptr;
+    ctx.grouped = opts.grouped_prefix;
+    ctx.prefix_bias = opts.prefix_bias;
+    if (last) ctx.query_index = opts.last_layer_query;
     LayerKV per_row;  // the prefix rows each batch row continues (gradients scatter back)
-    if (prefix != nullptr && opts.prefix_rows.defined()) {
-      per_row = {prefix->k.index_select(0, opts.prefix_rows), prefix->v.index_select(0, opts.prefix_rows)};
-      prefix = &per_row;
+    if (ctx.prefix != nullptr && !ctx.grouped && opts.prefix_rows.defined()) {
+      per_row = {ctx.prefix->k.index_select(0, opts.prefix_rows), ctx.prefix->v.index_select(0, opts.prefix_rows)};
+      ctx.prefix = &per_row;
     }
     LayerKV* kv_out = opts.kv_out != nullptr ? &(*opts.kv_out)[i] : nullptr;
     auto& layer = layer_list[i];
-    if (opts.kv_only && i + 1 == layer_list.size()) {
+    if (opts.kv_only && last) {
       MOTIF_CHECK(kv_out != nullptr, "DecoderOptions.kv_only needs kv_out");
       *kv_out = layer->self_attn->keys_values(layer->input_layernorm->forward(h), cos, sin);
       return {};
     }
     // Checkpointing recomputes from x alone, so a prefix that needs gradients is never checkpointed.
-    const bool prefix_needs_grad = prefix != nullptr && (prefix->k.requires_grad() || prefix->v.requires_grad());
+    const bool prefix_needs_grad =
+        ctx.prefix != nullptr && (ctx.prefix->k.requires_grad() || ctx.prefix->v.requires_grad());
     if (opts.checkpoint_layers && kv_out == nullptr && !prefix_needs_grad && at::GradMode::is_enabled()) {
       // The recomputation runs in backward, after this loop: keep the prefix by value.
-      const bool has_prefix = prefix != nullptr;
-      const LayerKV kv = has_prefix ? *prefix : LayerKV{};
+      const LayerKV kv = ctx.prefix != nullptr ? *ctx.prefix : LayerKV{};
       h = checkpointed(
-          [layer, cos = cos, sin = sin, mask, has_prefix, kv](const at::Tensor& x) mutable {
-            return layer->forward(x, cos, sin, mask, has_prefix ? &kv : nullptr, nullptr);
+          [layer, cos = cos, sin = sin, mask, ctx, kv](const at::Tensor& x) mutable {
+            if (ctx.prefix != nullptr) ctx.prefix = &kv;
+            return layer->forward(x, cos, sin, mask, ctx, nullptr);
           },
           h);
     } else {
-      h = layer->forward(h, cos, sin, mask, prefix, kv_out);
+      h = layer->forward(h, cos, sin, mask, ctx, kv_out);
     }
     tap(opts.taps, "decoder_layer_" + std::to_string(i) + "_output", h);
   }
@@ -154,11 +188,15 @@ at::Tensor causal_mask(const at::Tensor& attention_mask, int64_t prefix_len, c10
                            : at::ones({batch, seq_len, prefix_len}, opts);
     allowed = at::cat({prefix_keys, allowed}, 2);
   }
-  const double lowest = dtype == at::kBFloat16 ? -3.3895313892515355e38
-                                               : static_cast<double>(std::numeric_limits<float>::lowest());
   auto mask = at::zeros(allowed.sizes(), at::TensorOptions().dtype(dtype));
-  mask.masked_fill_(allowed.logical_not(), lowest);
+  mask.masked_fill_(allowed.logical_not(), mask_lowest(dtype));
   return mask.unsqueeze(1);                                                  // (B, 1, T, Tp + T)
+}
+
+at::Tensor key_padding_bias(const at::Tensor& key_mask, c10::ScalarType dtype) {
+  auto bias = at::zeros(key_mask.sizes(), at::TensorOptions().dtype(dtype));
+  bias.masked_fill_(key_mask.to(at::kBool).logical_not(), mask_lowest(dtype));
+  return bias.view({key_mask.size(0), 1, 1, key_mask.size(1)});             // (B, 1, 1, S)
 }
 
 }  // namespace motif::model

@@ -27,13 +27,26 @@ struct LayerKV {
 };
 using KVCache = std::vector<LayerKV>;
 
+// What a layer's queries see besides their own segment, and which queries it computes.
+struct LayerContext {
+  const LayerKV* prefix = nullptr;  // keys/values before the segment: [1 or B, Hkv, Tp, d], or
+                                    // [G, Hkv, Tp, d] when grouped
+  bool grouped = false;             // rows in G consecutive blocks of B/G rows, block g continuing
+                                    // prefix row g (model/attention.h); the mask then covers the
+                                    // segment's own keys only, [B, 1, T, T]
+  at::Tensor prefix_bias;           // grouped: additive [G, 1, 1, Tp] on the prefix keys, or
+                                    // undefined when every prefix key is visible
+  at::Tensor query_index;           // [B] int64: compute only row b's position query_index[b]
+                                    // (output [B, 1, D]); keys/values still use every position
+};
+
 class LlamaAttentionImpl : public torch::nn::Module {
  public:
   LlamaAttentionImpl(const LlamaConfig& config, const at::TensorOptions& options);
-  // h [B, T, D]; cos/sin [B, T, head_dim]; mask additive [B, 1, T, Tp + T]; prefix optional.
-  // Writes this segment's keys/values to *kv_out when given.
+  // h [B, T, D]; cos/sin [B, T, head_dim]; mask additive [B, 1, T, Tp + T] ([B, 1, T, T] when
+  // grouped) -> [B, T or 1, D]. Writes this segment's keys/values to *kv_out when given.
   at::Tensor forward(const at::Tensor& h, const at::Tensor& cos, const at::Tensor& sin,
-                     const at::Tensor& mask, const LayerKV* prefix, LayerKV* kv_out);
+                     const at::Tensor& mask, const LayerContext& context, LayerKV* kv_out);
   // Only this segment's keys (after RoPE) and values [B, Hkv, T, d], as forward writes to kv_out.
   LayerKV keys_values(const at::Tensor& h, const at::Tensor& cos, const at::Tensor& sin);
   Linear q_proj{nullptr}, k_proj{nullptr}, v_proj{nullptr}, o_proj{nullptr};
@@ -53,7 +66,7 @@ class LlamaDecoderLayerImpl : public torch::nn::Module {
  public:
   LlamaDecoderLayerImpl(const LlamaConfig& config, const at::TensorOptions& options);
   at::Tensor forward(const at::Tensor& x, const at::Tensor& cos, const at::Tensor& sin,
-                     const at::Tensor& mask, const LayerKV* prefix, LayerKV* kv_out);
+                     const at::Tensor& mask, const LayerContext& context, LayerKV* kv_out);
   LlamaAttention self_attn{nullptr};
   LlamaMLP mlp{nullptr};
   RMSNorm input_layernorm{nullptr}, post_attention_layernorm{nullptr};
@@ -64,6 +77,11 @@ struct DecoderOptions {
   const KVCache* prefix = nullptr;  // keys/values of a prefix the inputs continue
   at::Tensor prefix_rows;           // [B] int64: row b continues prefix row prefix_rows[b]
                                     // (undefined: the prefix has 1 row, or B rows in order)
+  bool grouped_prefix = false;      // the prefix has G rows and the batch G consecutive blocks of
+                                    // B/G rows (LayerContext.grouped); mask [B, 1, T, T]
+  at::Tensor prefix_bias;           // with grouped_prefix: [G, 1, 1, Tp] additive, or undefined
+  at::Tensor last_layer_query;      // [B] int64: answer-only last layer, just this position per
+                                    // row; forward then returns [B, 1, D]
   KVCache* kv_out = nullptr;        // receives this call's keys/values per layer
   bool kv_only = false;             // with kv_out: stop once the last layer's keys/values are
                                     // known (a shared prefix needs no hidden states); returns {}
@@ -75,7 +93,7 @@ class LlamaModelImpl : public torch::nn::Module {
  public:
   LlamaModelImpl(const LlamaConfig& config, const at::TensorOptions& options);
   // inputs_embeds [B, T, D], position_ids [B, T], mask additive [B, 1, T, Tp + T]
-  // -> final-norm hidden states [B, T, D]
+  // -> final-norm hidden states [B, T, D] ([B, 1, D] with last_layer_query)
   at::Tensor forward(const at::Tensor& inputs_embeds, const at::Tensor& position_ids,
                      const at::Tensor& mask, const DecoderOptions& opts = {});
   LlamaConfig config;
@@ -100,5 +118,8 @@ TORCH_MODULE(LlamaForCausalLM);
 // prefix keys allowed where prefix_mask [B, prefix_len] is 1, or all of them when it is undefined).
 at::Tensor causal_mask(const at::Tensor& attention_mask, int64_t prefix_len, c10::ScalarType dtype,
                        const at::Tensor& prefix_mask = {});
+
+// Additive bias [B, 1, 1, S] in `dtype` hiding the keys where key_mask [B, S] is 0.
+at::Tensor key_padding_bias(const at::Tensor& key_mask, c10::ScalarType dtype);
 
 }  // namespace motif::model

@@ -83,8 +83,14 @@ LlavaOutput LlavaImpl::forward(const LlavaInputs& in, const ForwardOptions& opts
   DecoderOptions dec;
   dec.checkpoint_layers = opts.checkpoint_layers;
   dec.taps = opts.taps;
+  // Answer-only last layer when just one position per row is asked for and there is no loss.
+  const bool one_position = !opts.full_logits && !m.labels.defined() && opts.logit_positions.defined() &&
+                            opts.logit_positions.dim() == 2 && opts.logit_positions.size(1) == 1;
+  if (one_position) dec.last_layer_query = opts.logit_positions.select(1, 0).to(at::kLong);
   auto hidden = language_model->model->forward(m.inputs_embeds, m.position_ids, mask, dec);
-  if (opts.full_logits) {
+  if (one_position) {
+    out.logits = lm_logits(hidden);                                         // (B, 1, V)
+  } else if (opts.full_logits) {
     out.logits = lm_logits(hidden);
   } else if (opts.logit_positions.defined()) {
     auto idx = opts.logit_positions.to(at::kLong);                         // (B, K)

@@ -60,14 +60,26 @@ SharedPrefixOutput forward_shared_prefix(LlavaImpl& model, const SharedPrefixInp
   const int64_t cont_len = in.continuation_ids.size(1);
   auto positions = prefix_lengths.index_select(0, rows_group).unsqueeze(1) +
                    at::arange(cont_len, at::kLong).unsqueeze(0);            // (R, Lc)
-  auto prefix_keys = prefix.attention_mask.index_select(0, rows_group);    // (R, Tp)
-  auto mask = causal_mask(in.continuation_mask, prefix_keys.size(1), dtype, prefix_keys);
   DecoderOptions cont_opts;
   cont_opts.prefix = &cache;
-  cont_opts.prefix_rows = rows_group;
   cont_opts.checkpoint_layers = opts.checkpoint_layers;
-  auto hidden = lm->model->forward(embeds, positions, mask, cont_opts);    // (R, Lc, D)
-  auto picked = hidden.index({at::arange(rows, at::kLong), in.logit_positions.to(at::kLong)});
+  cont_opts.last_layer_query = in.logit_positions.to(at::kLong);  // answer-only last layer
+  at::Tensor mask;
+  const int64_t per_group = groups > 0 ? rows / groups : 0;
+  const bool blocks = opts.fold_groups && per_group > 0 && rows == groups * per_group &&
+                      rows_group.equal(at::arange(groups, at::kLong).repeat_interleave(per_group));
+  if (blocks) {
+    // Rows in consecutive equal blocks per group: attention to the prefix as one GEMM per group.
+    cont_opts.grouped_prefix = true;
+    mask = causal_mask(in.continuation_mask, 0, dtype);                     // (R, 1, Lc, Lc)
+    if (!prefix.attention_mask.all().item<bool>()) cont_opts.prefix_bias = key_padding_bias(prefix.attention_mask, dtype);
+  } else {
+    auto prefix_keys = prefix.attention_mask.index_select(0, rows_group);   // (R, Tp)
+    mask = causal_mask(in.continuation_mask, prefix_keys.size(1), dtype, prefix_keys);
+    cont_opts.prefix_rows = rows_group;
+  }
+  auto hidden = lm->model->forward(embeds, positions, mask, cont_opts);    // (R, 1, D)
+  auto picked = hidden.squeeze(1);
   return {model.lm_logits(picked), prefix_lengths};
 }
 

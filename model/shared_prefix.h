@@ -30,6 +30,8 @@ struct SharedPrefixInputs {
 
 struct SharedPrefixOptions {
   bool checkpoint_layers = false;  // continuation layers only when the prefix needs no gradient
+  bool fold_groups = true;         // rows in equal consecutive blocks per group: attend to the
+                                   // prefix with one GEMM per group (else copy it per row)
 };
 
 struct SharedPrefixOutput {

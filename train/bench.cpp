@@ -14,6 +14,7 @@
 #include "data/pixel_values.h"
 #include "model/shared_prefix.h"
 #include "train/gemm_peak.h"
+#include "train/op_profile.h"
 #include "train/session.h"
 
 namespace motif::train {
@@ -178,7 +179,9 @@ BenchResult run_bench(const TrainConfig& config, const BenchOptions& opt) {
   r.flops = count_step_flops(mc, sh);
 
   PhaseSeconds total;
+  OpProfile profile;
   for (int64_t step = 0; step < b.warmup + steps; ++step) {
+    if (opt.profile && step == b.warmup) profile.start();
     PhaseSeconds p;
     auto t = Clock::now();
     auto in = maker.next();
@@ -228,6 +231,10 @@ BenchResult run_bench(const TrainConfig& config, const BenchOptions& opt) {
     log_info("bench step {}/{}: {:.3f} s ({:.2f} samples/s so far)", done, steps, p.total(),
              static_cast<double>(done * r.prompts_per_step) / total.total());
   }
+  if (opt.profile) {
+    profile.stop();
+    r.op_table = profile.table(steps);
+  }
   const double n = static_cast<double>(steps);
   r.steps = steps;
   r.seconds = {total.data / n, total.vision / n, total.forward / n, total.backward / n, total.optimizer / n};
@@ -274,6 +281,11 @@ std::string bench_report(const BenchResult& r) {
   phase("LLM forward", r.seconds.forward);
   phase("backward", r.seconds.backward);
   phase("optimizer", r.seconds.optimizer);
+  if (!r.op_table.empty()) {
+    line("");
+    line("Operators by self time (the profiler's own cost inflates small ops):");
+    out += r.op_table;
+  }
   line("");
   line(fmt::format("samples_per_s: {:.3f}", r.samples_per_s));
   return out;

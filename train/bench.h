@@ -23,6 +23,7 @@ struct BenchOptions {
   bool share = true;           // group mode: share the image + prefix
   int64_t steps = -1;          // -1: bench.steps
   std::string shards;          // optional: images from these shards through the prefetching reader
+  bool profile = false;        // also rank the measured steps' operators by self time
 };
 
 struct PhaseSeconds {
@@ -40,6 +41,7 @@ struct BenchResult {
   PhaseSeconds seconds;  // per step (mean over measured steps)
   double samples_per_s = 0, tokens_per_s = 0, achieved_gflops = 0, peak_fraction = 0;
   int64_t peak_rss_mb = 0;
+  std::string op_table;  // with BenchOptions.profile: top operators by self time (markdown)
 };
 
 BenchResult run_bench(const TrainConfig& config, const BenchOptions& options);

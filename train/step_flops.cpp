@@ -19,15 +19,17 @@ void linear(Tally& t, double m, double in, double out, const StepShape& s, bool 
   }
 }
 
-// One decoder layer over m query rows; scores against `keys` keys per row (of `batch` rows of
-// `queries` queries each). kv_only: the prefix's last layer (keys and values only).
-void decoder_layer(Tally& t, const model::LlamaConfig& c, double batch, double queries, double keys,
-                   const StepShape& s, bool kv_only) {
-  const double m = batch * queries, d = static_cast<double>(c.hidden_size);
+// One decoder layer over `batch` rows of `tokens` tokens: keys/values for every token; queries,
+// o_proj and the MLP for `queries` tokens per row (all of them, or 1 in the answer-only last
+// layer), scored against `keys` keys. kv_only: the prefix's last layer (keys and values only).
+void decoder_layer(Tally& t, const model::LlamaConfig& c, double batch, double tokens, double queries,
+                   double keys, const StepShape& s, bool kv_only) {
+  const double d = static_cast<double>(c.hidden_size);
   const double kv = static_cast<double>(c.num_key_value_heads * c.head_dim());
-  linear(t, m, d, kv, s, true);  // k
-  linear(t, m, d, kv, s, true);  // v
+  linear(t, batch * tokens, d, kv, s, true);  // k
+  linear(t, batch * tokens, d, kv, s, true);  // v
   if (kv_only) return;
+  const double m = batch * queries;
   linear(t, m, d, d, s, true);   // q
   linear(t, m, d, d, s, true);   // o
   const double f = static_cast<double>(c.intermediate_size);
@@ -65,12 +67,15 @@ StepFlops count_step_flops(const model::LlavaConfig& config, const StepShape& s)
     const double g = static_cast<double>(s.groups), p = static_cast<double>(s.prefix);
     const double r = static_cast<double>(s.rows), lc = static_cast<double>(s.continuation);
     for (int64_t i = 0; i < c.num_hidden_layers; ++i) {
-      decoder_layer(layer, c, g, p, p, s, i + 1 == c.num_hidden_layers);
-      decoder_layer(layer, c, r, lc, p + lc, s, false);
+      const bool last = i + 1 == c.num_hidden_layers;
+      decoder_layer(layer, c, g, p, p, p, s, last);
+      decoder_layer(layer, c, r, lc, last ? 1 : lc, p + lc, s, false);
     }
   } else {
     const double r = static_cast<double>(s.rows), l = static_cast<double>(s.sequence);
-    for (int64_t i = 0; i < c.num_hidden_layers; ++i) decoder_layer(layer, c, r, l, l, s, false);
+    for (int64_t i = 0; i < c.num_hidden_layers; ++i) {
+      decoder_layer(layer, c, r, l, i + 1 == c.num_hidden_layers ? 1 : l, l, s, false);
+    }
   }
   t.fwd += layer.fwd;
   t.bwd += layer.bwd;

@@ -1,5 +1,6 @@
 // Floating-point operations of one MotIF step, counted from the shapes the code actually runs
-// (padded lengths, full masked score matrices, the prefix's key/value-only last layer). Only
+// (padded lengths, full masked score matrices, the prefix's key/value-only last layer, the
+// answer-only last layer of the prompts: one query row each). Only
 // matrix products are counted (linears, LoRA, attention scores and values, the patch embedding);
 // norms, softmax and element-wise work are left out. One multiply-add = 2 FLOPs.
 //

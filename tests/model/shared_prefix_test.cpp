@@ -94,18 +94,19 @@ void zero_grads(Llava& model) {
   }
 }
 
-// Runs both ways; compares logits, loss and every gradient within `tol`.
-void expect_shared_equals_plain(Llava& model, const Case& cs, double tol, size_t min_grads) {
-  ForwardOptions plain_opts;
-  plain_opts.full_logits = false;
-  plain_opts.logit_positions = cs.plain_positions;
-  auto plain_logits = model->forward(cs.plain, plain_opts).logits.squeeze(1);           // (R, V)
+// Runs both ways; compares logits, loss and every gradient within `tol`. The reference is the
+// plain full forward (every position through every layer, full logits), picked at the positions.
+void expect_shared_equals_plain(Llava& model, const Case& cs, double tol, size_t min_grads,
+                                const SharedPrefixOptions& shared_opts = {}) {
+  auto full = model->forward(cs.plain).logits;                                          // (R, T, V)
+  auto rows = at::arange(full.size(0), at::kLong);
+  auto plain_logits = full.index({rows, cs.plain_positions.squeeze(1)});                // (R, V)
   auto plain_loss = at::cross_entropy_loss(plain_logits, cs.targets);
   plain_loss.backward();
   const auto plain_grads = grads_of(model);
   zero_grads(model);
 
-  auto shared_logits = forward_shared_prefix(*model, cs.shared).logits;                  // (R, V)
+  auto shared_logits = forward_shared_prefix(*model, cs.shared, shared_opts).logits;     // (R, V)
   auto shared_loss = at::cross_entropy_loss(shared_logits, cs.targets);
   shared_loss.backward();
   const auto shared_grads = grads_of(model);
@@ -166,6 +167,62 @@ TEST(SharedPrefix, RandomGqaModelEverythingTrainable) {
   model->train();
   const auto cs = make_case(config, {5, 11, 8}, {1, 5, 2}, 12);
   expect_shared_equals_plain(model, cs, 1e-5, 20);
+}
+
+// Equal groups: the prefix attention runs folded (one GEMM per group and kv head); prefixes of
+// different lengths exercise the prefix key bias.
+TEST(SharedPrefix, FixtureWithLoraEqualGroupsFoldedMatchesUnshared) {
+  auto model = fixture_model();
+  freeze_all(model);
+  lora::LoraConfig lc;
+  lc.r = 4;
+  lc.lora_alpha = 8;
+  auto adapter = lora::inject_lora(model, lc, 3);
+  {
+    at::NoGradGuard no_grad;
+    for (const auto& p : adapter.named_parameters()) {
+      if (p.first.find("lora_B") != std::string::npos) p.second.normal_(0.0, 0.05);
+    }
+  }
+  for (auto& p : model->multi_modal_projector->parameters()) p.requires_grad_(true);
+  model->eval();
+  const auto cs = make_case(model->config, {7, 9}, {4, 4}, 13);
+  expect_shared_equals_plain(model, cs, 1e-5, 2 * 7 * 2 + 4);
+  SharedPrefixOptions per_row;
+  per_row.fold_groups = false;  // the per-row prefix copies give the same numbers
+  expect_shared_equals_plain(model, cs, 1e-5, 2 * 7 * 2 + 4, per_row);
+}
+
+TEST(SharedPrefix, RandomGqaEqualGroupsFoldedEverythingTrainable) {
+  auto config = load_hf_config(test::fixture("hf-tiny/config.json"));
+  config.text.hidden_size = 64;
+  config.text.num_attention_heads = 4;
+  config.text.num_key_value_heads = 2;  // grouped-query attention: folded rows span rep heads
+  config.text.num_hidden_layers = 3;
+  config.text.intermediate_size = 96;
+  Llava model(config, at::TensorOptions().dtype(at::kFloat));
+  init_random_weights(model, 6);
+  for (auto& p : model->parameters()) p.requires_grad_(true);
+  model->train();
+  const auto cs = make_case(config, {5, 11, 8}, {3, 3, 3}, 14);
+  expect_shared_equals_plain(model, cs, 1e-5, 20);
+}
+
+// The plain forward asked for one position per row runs its last layer for that position only.
+TEST(SharedPrefix, PlainAnswerOnlyLastLayerEqualsFullForward) {
+  auto model = fixture_model();
+  model->eval();
+  const auto cs = make_case(model->config, {7, 9}, {3, 4}, 15);
+  at::NoGradGuard no_grad;
+  auto full = model->forward(cs.plain).logits;
+  auto rows = at::arange(full.size(0), at::kLong);
+  auto expected = full.index({rows, cs.plain_positions.squeeze(1)});
+  ForwardOptions o;
+  o.full_logits = false;
+  o.logit_positions = cs.plain_positions;
+  auto got = model->forward(cs.plain, o).logits;
+  ASSERT_EQ(got.sizes(), (std::vector<int64_t>{full.size(0), 1, full.size(2)}));
+  EXPECT_TRUE(test::all_close("answer-only logits", got.squeeze(1), expected, 1e-5));
 }
 
 TEST(SharedPrefix, RejectsMismatchedShapes) {

@@ -1,0 +1,91 @@
+// FLOP counts of a step, checked against the products written out by hand for the hf-tiny shapes.
+#include <gtest/gtest.h>
+
+#include "model/config.h"
+#include "tests/support/test_support.h"
+#include "train/step_flops.h"
+
+namespace motif::train {
+namespace {
+
+model::LlavaConfig tiny() { return model::load_hf_config(test::fixture("hf-tiny/config.json")); }
+
+// Decoder FLOPs by hand: per layer k,v on every token; q, o, MLP and attention for the queries.
+double decoder_by_hand(const model::LlamaConfig& c, double rows, double tokens, double keys, bool answer_only_last) {
+  const double d = static_cast<double>(c.hidden_size), f = static_cast<double>(c.intermediate_size);
+  const double kv = static_cast<double>(c.num_key_value_heads * c.head_dim());
+  double total = 0;
+  for (int64_t i = 0; i < c.num_hidden_layers; ++i) {
+    const double queries = answer_only_last && i + 1 == c.num_hidden_layers ? 1 : tokens;
+    total += 2 * rows * tokens * d * kv * 2;                      // k, v
+    total += 2 * rows * queries * (d * d * 2 + d * f * 3);        // q, o, gate, up, down
+    total += 2 * 2 * rows * queries * keys * d;                   // QKᵀ, PV
+  }
+  return total;
+}
+
+TEST(StepFlops, PlainForwardCountsTheAnswerOnlyLastLayer) {
+  const auto c = tiny();
+  StepShape s;
+  s.images = 2;
+  s.rows = 2;
+  s.sequence = 40;
+  s.backward = false;
+  const auto got = count_step_flops(c, s);
+  const double d = static_cast<double>(c.text.hidden_size), dv = static_cast<double>(c.vision.hidden_size);
+  const double patches = static_cast<double>(c.image_tokens());
+  const double projector = 2 * 2 * patches * (dv * d + d * d);
+  const double head = 2 * 2 * d * static_cast<double>(c.text.vocab_size);
+  EXPECT_DOUBLE_EQ(got.forward, projector + decoder_by_hand(c.text, 2, 40, 40, true) + head);
+  EXPECT_EQ(got.backward, 0.0);  // scoring has no backward
+  EXPECT_GT(got.vision, 0.0);
+}
+
+TEST(StepFlops, SharedPrefixCountsPrefixOnceAndLessThanUnshared) {
+  const auto c = tiny();
+  StepShape shared;
+  shared.images = 1;
+  shared.shared_prefix = true;
+  shared.groups = 1;
+  shared.rows = 11;
+  shared.prefix = 30;
+  shared.continuation = 12;
+  shared.sequence = 42;
+  shared.backward = false;
+  StepShape unshared = shared;
+  unshared.shared_prefix = false;
+  unshared.images = 11;
+  const auto a = count_step_flops(c, shared), b = count_step_flops(c, unshared);
+  const double d = static_cast<double>(c.text.hidden_size);
+  const double kv = static_cast<double>(c.text.num_key_value_heads * c.text.head_dim());
+  const double patches = static_cast<double>(c.image_tokens()), dv = static_cast<double>(c.vision.hidden_size);
+  // Prefix: every layer but the last in full, the last keys/values only.
+  auto prefix_cfg = c.text;
+  prefix_cfg.num_hidden_layers -= 1;
+  const double prefix = decoder_by_hand(prefix_cfg, 1, 30, 30, false) + 2 * 30 * d * kv * 2;
+  const double continuations = decoder_by_hand(c.text, 11, 12, 42, true);
+  const double projector = 2 * patches * (dv * d + d * d);
+  const double head = 2 * 11 * d * static_cast<double>(c.text.vocab_size);
+  EXPECT_DOUBLE_EQ(a.forward, projector + prefix + continuations + head);
+  EXPECT_LT(a.forward, b.forward / 2);  // 30 + 11·12 tokens instead of 11·42
+  EXPECT_DOUBLE_EQ(b.vision, 11 * a.vision);
+}
+
+TEST(StepFlops, TrainingBackwardWithFrozenBaseIsInputGradientsPlusLora) {
+  const auto c = tiny();
+  StepShape s;
+  s.images = 1;
+  s.rows = 1;
+  s.sequence = 20;
+  s.backward = true;
+  const auto frozen = count_step_flops(c, s);
+  s.lora_rank = 4;
+  const auto lora = count_step_flops(c, s);
+  // Attention products get two operand gradients; linears one (dX); the backward is about 1-2x the forward.
+  EXPECT_GT(frozen.backward, frozen.forward);
+  EXPECT_LT(frozen.backward, 2 * frozen.forward);
+  EXPECT_GT(lora.backward - frozen.backward, 2 * (lora.forward - frozen.forward) - 1e-6);
+}
+
+}  // namespace
+}  // namespace motif::train

@@ -1,0 +1,32 @@
+// Where a benchmark step's time goes, op by op: ATen's (legacy) profiler records every operator
+// call between start() and stop(); the report ranks operators by self time (time not spent in
+// nested operators), per step. Used by `motif bench --profile`.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace motif::train {
+
+struct OpTime {
+  std::string name;      // ATen operator, e.g. aten::mm, or an autograd node, e.g. MmBackward0
+  int64_t calls = 0;     // over the profiled steps
+  double self_us = 0;    // time in the op itself, nested operators excluded
+  double total_us = 0;   // time including nested operators (outermost calls only)
+};
+
+class OpProfile {
+ public:
+  void start();  // profiles this thread and the threads it launches
+  void stop();   // collects the events; ops sorted by self time, largest first
+  const std::vector<OpTime>& ops() const { return ops_; }
+  // Markdown table of the top `rows` ops: calls/step, self ms/step, share of all self time.
+  std::string table(int64_t steps, int rows = 20) const;
+
+ private:
+  bool running_ = false;
+  std::vector<OpTime> ops_;
+};
+
+}  // namespace motif::train
