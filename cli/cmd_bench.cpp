@@ -1,4 +1,4 @@
-// motif bench --config FILE [--mode train|score] [--group K] [--no-share] [--steps N] [--shards DIR] [--profile]
+// motif bench --config FILE [--mode train|score|train,score] [--with-unshared] [--group K] [--no-share] [--steps N] [--shards DIR] [--profile]
 //             [--set k=v ...]
 // Times training or scoring steps at a bench config's shapes against this run's GEMM peak.
 #include <cstdio>
@@ -17,12 +17,16 @@ Action register_bench(CLI::App& app) {
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--config", a->config, "bench YAML (configs/bench/medium.yaml, medium-336.yaml)")->required();
-  cmd->add_option("--mode", a->options.mode, "train or score")->default_val("train");
+  cmd->add_option("--mode", a->options.mode,
+                  "train, score, or a comma list (train,score) run in one process with interleaved steps")
+      ->default_val("train");
   cmd->add_option("--group", a->options.group,
                   "prompts per image sharing one prefix (0: plain batches of bench.batch prompts; "
                   "default bench.group)");
   cmd->add_flag("!--no-share", a->options.share,
                 "run each group's prompts as full sequences (the baseline for the sharing gain)");
+  cmd->add_flag("--with-unshared", a->options.with_unshared,
+                "also run each mode without sharing, interleaved (the sharing gain in one run)");
   cmd->add_option("--steps", a->options.steps, "measured steps (default bench.steps)");
   cmd->add_option("--shards", a->options.shards, "take images from these shards through the prefetching reader");
   cmd->add_flag("--profile", a->options.profile, "rank the measured steps' operators by self time");

@@ -53,9 +53,12 @@ at::Tensor grouped_prefix_attention(const at::Tensor& q, const at::Tensor& own_k
   scores_own.add_(own_mask.to(scores_own.scalar_type()).view({groups, per_group, 1, t, s}).transpose(1, 2));
   auto scores = at::cat({scores_prefix, scores_own}, -1);                     // (G, H, K, T, P+S)
   auto probs = at::softmax(scores, -1, at::kFloat).to(q.scalar_type());
-  auto probs_prefix = probs.narrow(-1, 0, p).view({groups, kv_heads, rep * per_group * t, p});
-  auto out = at::matmul(probs_prefix, prefix_v).view({groups, heads, per_group, t, d});
-  out = out + at::matmul(probs.narrow(-1, p, s), by_group(own_v));            // (G, H, K, T, d)
+  // split (not two narrows): its backward concatenates the two gradients instead of zero-filling
+  // a full-size gradient per part and adding them.
+  const auto parts = at::split_with_sizes(probs, {p, s}, -1);
+  auto out = at::matmul(parts[0].view({groups, kv_heads, rep * per_group * t, p}), prefix_v)
+                 .view({groups, heads, per_group, t, d});
+  out = out + at::matmul(parts[1], by_group(own_v));                          // (G, H, K, T, d)
   return out.permute({0, 2, 3, 1, 4}).reshape({rows, t, heads * d});          // (G, K, T, H, d): rows in order
 }
 

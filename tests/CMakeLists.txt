@@ -46,7 +46,7 @@ motif_test(train_tests
   DEPS motif_train)
 
 motif_test(cli_tests
-  SRCS cli/detector_cli_test.cpp
+  SRCS cli/detector_cli_test.cpp cli/bench_cli_test.cpp
   DEPS motif_train motif_dataset nlohmann_json::nlohmann_json)
 
 set(MOTIF_SWEEP_TEST_SRCS train/robot_subsets_test.cpp train/sweep_config_test.cpp)

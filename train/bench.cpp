@@ -130,69 +130,71 @@ int64_t peak_rss_mb() {
 
 }  // namespace
 
-BenchResult run_bench(const TrainConfig& config, const BenchOptions& opt) {
-  MOTIF_CHECK(opt.mode == "train" || opt.mode == "score", "bench --mode: expected train or score, got {}", opt.mode);
-  const auto& b = config.bench;
-  const int64_t group = opt.group >= 0 ? opt.group : b.group;
-  const int64_t steps = opt.steps > 0 ? opt.steps : b.steps;
-  const bool train = opt.mode == "train";
-  BenchResult r;
-  configure_threads(static_cast<int>(config.train.threads));
-  r.threads = configured_threads();
-  r.mode = opt.mode;
-  r.layout = group == 0 ? "plain" : (opt.share ? "shared-prefix" : "unshared groups");
-  r.precision = config.train.bf16 ? "bf16" : "fp32";
-  log_info("bench: measuring the GEMM peak (fp32, bf16) on {} threads", r.threads);
-  r.gemm_fp32_gflops = measure_gemm_gflops(at::kFloat);
-  r.gemm_bf16_gflops = measure_gemm_gflops(at::kBFloat16);
+namespace {
 
-  Session session = open_session(config);
-  select_trainable(session);
-  auto& model = session.model;
-  const auto& mc = session.model_config;
-  std::vector<at::Tensor> params;
-  for (auto& [name, t] : session.trainable) params.push_back(t);
-  torch::optim::AdamW optimizer(params, torch::optim::AdamWOptions(config.optim.lr));
-  const bool tower_trains = model->vision_model->class_embedding.requires_grad();
-  if (train) {
-    model->train();
-  } else {
-    model->eval();
-    if (session.adapter) session.adapter->set_training(false);
+// One measured variant (mode × sharing): its own session, optimizer and inputs, stepped in turn
+// with the others so that every variant sees the same machine.
+class VariantRunner {
+ public:
+  VariantRunner(const TrainConfig& config, const BenchOptions& opt, const std::string& mode, bool share)
+      : config_(config), train_(mode == "train"), session_(open_session(config)) {
+    MOTIF_CHECK(mode == "train" || mode == "score", "bench --mode: expected train or score, got {}", mode);
+    const auto& b = config.bench;
+    group_ = opt.group >= 0 ? opt.group : b.group;
+    select_trainable(session_);
+    auto& model = session_.model;
+    const auto& mc = session_.model_config;
+    for (auto& [name, t] : session_.trainable) params_.push_back(t);
+    optimizer_ = std::make_unique<torch::optim::AdamW>(params_, torch::optim::AdamWOptions(config.optim.lr));
+    tower_trains_ = model->vision_model->class_embedding.requires_grad();
+    if (train_) {
+      model->train();
+    } else {
+      model->eval();
+      if (session_.adapter) {
+        session_.adapter->set_training(false);
+        // As motif eval/score/rank do: the adapter merged into fp32 base weights.
+        if (model->language_model->lm_head->weight.scalar_type() == at::kFloat) session_.adapter->merge();
+      }
+    }
+    maker_ = std::make_unique<InputMaker>(mc, b, group_, share, opt.shards);
+    auto& r = result_;
+    r.threads = configured_threads();
+    r.mode = mode;
+    r.layout = group_ == 0 ? "plain" : (share ? "shared-prefix" : "unshared groups");
+    r.precision = config.train.bf16 ? "bf16" : "fp32";
+    r.images_per_step = maker_->images();
+    r.prompts_per_step = maker_->rows();
+    const int64_t sequence = b.prefix_tokens + mc.image_tokens() + b.continuation_tokens;
+    r.tokens_per_step = r.prompts_per_step * sequence;
+    auto& sh = r.shape;
+    sh.images = r.images_per_step;
+    sh.rows = r.prompts_per_step;
+    sh.shared_prefix = group_ > 0 && share;
+    sh.sequence = sequence;
+    sh.groups = b.groups;
+    sh.prefix = b.prefix_tokens + mc.image_tokens();
+    sh.continuation = b.continuation_tokens;
+    sh.backward = train_;
+    sh.lora_rank = session_.adapter && !session_.adapter->merged() ? session_.adapter->config().r : 0;
+    sh.language_model_trainable = config.trainable.language_model;
+    r.flops = count_step_flops(mc, sh);
   }
-  InputMaker maker(mc, b, group, opt.share, opt.shards);
-  r.images_per_step = maker.images();
-  r.prompts_per_step = maker.rows();
-  const int64_t sequence = b.prefix_tokens + mc.image_tokens() + b.continuation_tokens;
-  r.tokens_per_step = r.prompts_per_step * sequence;
-  auto& sh = r.shape;
-  sh.images = r.images_per_step;
-  sh.rows = r.prompts_per_step;
-  sh.shared_prefix = group > 0 && opt.share;
-  sh.sequence = sequence;
-  sh.groups = b.groups;
-  sh.prefix = b.prefix_tokens + mc.image_tokens();
-  sh.continuation = b.continuation_tokens;
-  sh.backward = train;
-  sh.lora_rank = session.adapter ? session.adapter->config().r : 0;
-  sh.language_model_trainable = config.trainable.language_model;
-  r.flops = count_step_flops(mc, sh);
 
-  PhaseSeconds total;
-  OpProfile profile;
-  for (int64_t step = 0; step < b.warmup + steps; ++step) {
-    if (opt.profile && step == b.warmup) profile.start();
+  PhaseSeconds step() {
+    auto& model = session_.model;
+    const auto& sh = result_.shape;
     PhaseSeconds p;
     auto t = Clock::now();
-    auto in = maker.next();
+    auto in = maker_->next();
     p.data = seconds_since(t);
     std::optional<at::NoGradGuard> no_grad;
-    if (!train) no_grad.emplace();
+    if (!train_) no_grad.emplace();
     t = Clock::now();
     at::Tensor features;
     {
       std::optional<at::NoGradGuard> frozen;
-      if (!tower_trains) frozen.emplace();
+      if (!tower_trains_) frozen.emplace();
       features = model->vision_features(in.pixels);
     }
     p.vision = seconds_since(t);
@@ -201,51 +203,116 @@ BenchResult run_bench(const TrainConfig& config, const BenchOptions& opt) {
     if (sh.shared_prefix) {
       in.shared.vision_features = features;
       model::SharedPrefixOptions so;
-      so.checkpoint_layers = config.train.gradient_checkpointing;
+      so.checkpoint_layers = config_.train.gradient_checkpointing;
       logits = model::forward_shared_prefix(*model, in.shared, so).logits;
     } else {
       in.plain.vision_features = features;
       model::ForwardOptions fo;
       fo.full_logits = false;
       fo.logit_positions = in.plain_positions;
-      fo.checkpoint_layers = config.train.gradient_checkpointing;
+      fo.checkpoint_layers = config_.train.gradient_checkpointing;
       logits = model->forward(in.plain, fo).logits.squeeze(1);
     }
     auto loss = at::cross_entropy_loss(logits.to(at::kFloat), in.targets);
     (void)loss.item<double>();
     p.forward = seconds_since(t);
-    if (train) {
+    if (train_) {
       t = Clock::now();
       loss.backward();
       p.backward = seconds_since(t);
       t = Clock::now();
-      if (config.optim.max_grad_norm > 0) torch::nn::utils::clip_grad_norm_(params, config.optim.max_grad_norm);
-      optimizer.step();
-      optimizer.zero_grad();
+      if (config_.optim.max_grad_norm > 0) torch::nn::utils::clip_grad_norm_(params_, config_.optim.max_grad_norm);
+      optimizer_->step();
+      optimizer_->zero_grad();
       p.optimizer = seconds_since(t);
     }
-    if (step < b.warmup) continue;
-    total.data += p.data, total.vision += p.vision, total.forward += p.forward;
-    total.backward += p.backward, total.optimizer += p.optimizer;
-    const int64_t done = step - b.warmup + 1;
-    log_info("bench step {}/{}: {:.3f} s ({:.2f} samples/s so far)", done, steps, p.total(),
-             static_cast<double>(done * r.prompts_per_step) / total.total());
+    return p;
   }
-  if (opt.profile) {
-    profile.stop();
-    r.op_table = profile.table(steps);
+
+  BenchResult& result() { return result_; }
+
+ private:
+  const TrainConfig& config_;
+  bool train_;
+  int64_t group_ = 0;
+  Session session_;
+  std::vector<at::Tensor> params_;
+  std::unique_ptr<torch::optim::AdamW> optimizer_;
+  bool tower_trains_ = false;
+  std::unique_ptr<InputMaker> maker_;
+  BenchResult result_;
+};
+
+std::vector<std::string> split_modes(const std::string& list) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char ch : list + ",") {
+    if (ch == ',') {
+      if (!cur.empty()) out.push_back(cur);
+      cur.clear();
+    } else if (ch != ' ') {
+      cur += ch;
+    }
   }
+  MOTIF_CHECK(!out.empty(), "bench --mode: expected train, score or a list like train,score; got '{}'", list);
+  for (const auto& mode : out) {
+    MOTIF_CHECK(mode == "train" || mode == "score", "bench --mode: expected train or score, got {}", mode);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions& opt) {
+  const auto& b = config.bench;
+  const int64_t steps = opt.steps > 0 ? opt.steps : b.steps;
+  const auto modes = split_modes(opt.mode);
+  configure_threads(static_cast<int>(config.train.threads));
+  log_info("bench: measuring the GEMM peak (fp32, bf16) on {} threads", configured_threads());
+  const double fp32 = measure_gemm_gflops(at::kFloat), bf16 = measure_gemm_gflops(at::kBFloat16);
+
+  std::vector<std::unique_ptr<VariantRunner>> runners;
+  for (const auto& mode : modes) {
+    runners.push_back(std::make_unique<VariantRunner>(config, opt, mode, opt.share));
+    if (opt.with_unshared && opt.share) runners.push_back(std::make_unique<VariantRunner>(config, opt, mode, false));
+  }
+  std::vector<PhaseSeconds> totals(runners.size());
+  OpProfile profile;
+  for (int64_t step = 0; step < b.warmup + steps; ++step) {
+    for (size_t v = 0; v < runners.size(); ++v) {
+      // The profile covers the first variant only.
+      if (opt.profile && v == 0 && step == b.warmup) profile.start();
+      const auto p = runners[v]->step();
+      if (opt.profile && v == 0 && step + 1 == b.warmup + steps) profile.stop();
+      if (step < b.warmup) continue;
+      auto& total = totals[v];
+      total.data += p.data, total.vision += p.vision, total.forward += p.forward;
+      total.backward += p.backward, total.optimizer += p.optimizer;
+      const int64_t done = step - b.warmup + 1;
+      const auto& r = runners[v]->result();
+      log_info("bench step {}/{} ({} {}): {:.3f} s ({:.2f} samples/s so far)", done, steps, r.mode, r.layout,
+               p.total(), static_cast<double>(done * r.prompts_per_step) / total.total());
+    }
+  }
+  std::vector<BenchResult> out;
   const double n = static_cast<double>(steps);
-  r.steps = steps;
-  r.seconds = {total.data / n, total.vision / n, total.forward / n, total.backward / n, total.optimizer / n};
-  const double step_s = r.seconds.total();
-  r.samples_per_s = static_cast<double>(r.prompts_per_step) / step_s;
-  r.tokens_per_s = static_cast<double>(r.tokens_per_step) / step_s;
-  r.achieved_gflops = r.flops.total() / step_s / 1e9;
-  const double peak = config.train.bf16 ? r.gemm_bf16_gflops : r.gemm_fp32_gflops;
-  r.peak_fraction = r.achieved_gflops / peak;
-  r.peak_rss_mb = peak_rss_mb();
-  return r;
+  for (size_t v = 0; v < runners.size(); ++v) {
+    auto r = runners[v]->result();
+    const auto& total = totals[v];
+    r.gemm_fp32_gflops = fp32;
+    r.gemm_bf16_gflops = bf16;
+    r.steps = steps;
+    r.seconds = {total.data / n, total.vision / n, total.forward / n, total.backward / n, total.optimizer / n};
+    const double step_s = r.seconds.total();
+    r.samples_per_s = static_cast<double>(r.prompts_per_step) / step_s;
+    r.tokens_per_s = static_cast<double>(r.tokens_per_step) / step_s;
+    r.achieved_gflops = r.flops.total() / step_s / 1e9;
+    r.peak_fraction = r.achieved_gflops / (config.train.bf16 ? bf16 : fp32);
+    r.peak_rss_mb = peak_rss_mb();
+    if (opt.profile && v == 0) r.op_table = profile.table(steps) + "\nBy input shapes:\n" + profile.shapes_table(steps);
+    out.push_back(std::move(r));
+  }
+  return out;
 }
 
 std::string bench_report(const BenchResult& r) {
@@ -286,8 +353,24 @@ std::string bench_report(const BenchResult& r) {
     line("Operators by self time (the profiler's own cost inflates small ops):");
     out += r.op_table;
   }
-  line("");
-  line(fmt::format("samples_per_s: {:.3f}", r.samples_per_s));
+  return out;
+}
+
+std::string bench_report(const std::vector<BenchResult>& results) {
+  MOTIF_CHECK(!results.empty(), "bench_report: no results");
+  std::string out;
+  for (const auto& r : results) out += bench_report(r) + "\n";
+  if (results.size() > 1) {
+    const auto& first = results.front();
+    out += fmt::format("Ratios (samples/s over {} {}, steps interleaved in this run):\n\n", first.mode, first.layout);
+    out += "| variant | samples/s | ratio | % of peak |\n| :--- | ---: | ---: | ---: |\n";
+    for (const auto& r : results) {
+      out += fmt::format("| {} {} | {:.2f} | {:.2f}x | {:.1f}% |\n", r.mode, r.layout, r.samples_per_s,
+                         r.samples_per_s / first.samples_per_s, 100 * r.peak_fraction);
+    }
+    out += "\n";
+  }
+  out += fmt::format("samples_per_s: {:.3f}\n", results.front().samples_per_s);
   return out;
 }
 

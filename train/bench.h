@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "train/step_flops.h"
 #include "train/train_config.h"
@@ -18,9 +19,11 @@
 namespace motif::train {
 
 struct BenchOptions {
-  std::string mode = "train";  // train | score
+  std::string mode = "train";  // train | score, or a comma list (train,score): the variants run
+                               // in one process with their steps interleaved, and are compared
   int64_t group = -1;          // prompts per image; 0: plain batches; -1: bench.group
   bool share = true;           // group mode: share the image + prefix
+  bool with_unshared = false;  // group mode: also run every mode without sharing (the baseline)
   int64_t steps = -1;          // -1: bench.steps
   std::string shards;          // optional: images from these shards through the prefetching reader
   bool profile = false;        // also rank the measured steps' operators by self time
@@ -44,9 +47,14 @@ struct BenchResult {
   std::string op_table;  // with BenchOptions.profile: top operators by self time (markdown)
 };
 
-BenchResult run_bench(const TrainConfig& config, const BenchOptions& options);
+// One result per variant, in the order of options.mode (each followed by its unshared baseline
+// with with_unshared).
+std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions& options);
 
-// Readable report (tables), ending with the line "samples_per_s: X".
+// Readable report of one variant (tables).
 std::string bench_report(const BenchResult& result);
+// All variants, a ratio table when there are several, and the last line "samples_per_s: X" of
+// the first variant.
+std::string bench_report(const std::vector<BenchResult>& results);
 
 }  // namespace motif::train

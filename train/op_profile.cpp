@@ -2,6 +2,7 @@
 
 #include <torch/csrc/autograd/profiler_legacy.h>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <map>
@@ -13,9 +14,24 @@ namespace motif::train {
 
 namespace legacy = torch::autograd::profiler;
 
+namespace {
+
+// [[990, 64], [64, 636]] -> "[990,64] [64,636]"
+std::string shapes_text(const std::vector<std::vector<int64_t>>& shapes) {
+  std::string out;
+  for (const auto& s : shapes) {
+    if (!out.empty()) out += " ";
+    out += "[" + fmt::format("{}", fmt::join(s, ",")) + "]";
+  }
+  return out;
+}
+
+}  // namespace
+
 void OpProfile::start() {
   MOTIF_CHECK(!running_, "OpProfile::start: already running");
-  legacy::enableProfilerLegacy(torch::profiler::impl::ProfilerConfig(torch::profiler::impl::ProfilerState::CPU));
+  legacy::enableProfilerLegacy(
+      torch::profiler::impl::ProfilerConfig(torch::profiler::impl::ProfilerState::CPU, /*report_input_shapes=*/true));
   running_ = true;
 }
 
@@ -23,7 +39,7 @@ void OpProfile::stop() {
   MOTIF_CHECK(running_, "OpProfile::stop: not running");
   running_ = false;
   const auto lists = legacy::disableProfilerLegacy();
-  std::map<std::string, OpTime> by_name;
+  std::map<std::string, OpTime> by_name, by_call;
   for (const auto& events : lists) {
     // Per thread, pushes and pops nest; a pop carries the handle of its push.
     struct Open {
@@ -44,24 +60,34 @@ void OpProfile::stop() {
         const Open open = stack[index];
         stack.resize(index);
         const double elapsed = open.push->cpuElapsedUs(e);
-        auto& op = by_name[open.push->name()];
-        op.name = open.push->name();
-        op.calls += 1;
-        op.self_us += std::max(0.0, elapsed - open.child_us);
-        if (stack.empty()) {
-          op.total_us += elapsed;
-        } else {
-          stack.back().child_us += elapsed;
+        const double self_us = std::max(0.0, elapsed - open.child_us);
+        const std::string name = open.push->name();
+        for (auto* op : {&by_name[name], &by_call[name + " " + shapes_text(open.push->shapes())]}) {
+          op->calls += 1;
+          op->self_us += self_us;
+          if (stack.empty()) op->total_us += elapsed;
         }
+        by_name[name].name = name;
+        by_call[name + " " + shapes_text(open.push->shapes())].name = name + " " + shapes_text(open.push->shapes());
+        if (!stack.empty()) stack.back().child_us += elapsed;
       }
     }
   }
-  ops_.clear();
-  for (auto& [name, op] : by_name) ops_.push_back(op);
-  std::sort(ops_.begin(), ops_.end(), [](const OpTime& a, const OpTime& b) { return a.self_us > b.self_us; });
+  auto sorted = [](const std::map<std::string, OpTime>& m) {
+    std::vector<OpTime> v;
+    for (const auto& [name, op] : m) v.push_back(op);
+    std::sort(v.begin(), v.end(), [](const OpTime& a, const OpTime& b) { return a.self_us > b.self_us; });
+    return v;
+  };
+  ops_ = sorted(by_name);
+  calls_ = sorted(by_call);
 }
 
-std::string OpProfile::table(int64_t steps, int rows) const {
+std::string OpProfile::table(int64_t steps, int rows) const { return table_of(ops_, steps, rows); }
+
+std::string OpProfile::shapes_table(int64_t steps, int rows) const { return table_of(calls_, steps, rows); }
+
+std::string OpProfile::table_of(const std::vector<OpTime>& ops_, int64_t steps, int rows) {
   double all = 0;
   for (const auto& op : ops_) all += op.self_us;
   const double n = static_cast<double>(std::max<int64_t>(steps, 1));

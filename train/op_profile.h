@@ -23,10 +23,13 @@ class OpProfile {
   const std::vector<OpTime>& ops() const { return ops_; }
   // Markdown table of the top `rows` ops: calls/step, self ms/step, share of all self time.
   std::string table(int64_t steps, int rows = 20) const;
+  // The same, per operator and input shapes (which call of an operator is slow).
+  std::string shapes_table(int64_t steps, int rows = 25) const;
 
  private:
+  static std::string table_of(const std::vector<OpTime>& ops, int64_t steps, int rows);
   bool running_ = false;
-  std::vector<OpTime> ops_;
+  std::vector<OpTime> ops_, calls_;
 };
 
 }  // namespace motif::train

@@ -1,0 +1,77 @@
+// `motif bench` end to end through the binary on the medium bench shapes: several variants in one
+// run (interleaved steps), the ratio table, the scripted last line, and a clear error for a bad mode.
+#include <gmock/gmock.h>
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "tests/support/test_support.h"
+
+namespace motif {
+namespace {
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string medium_config() {
+  return (fs::path(test::fixture("hf-tiny")).parent_path().parent_path().parent_path() / "configs/bench/medium.yaml")
+      .string();
+}
+
+struct Result {
+  int code = 0;
+  std::string out, err;
+};
+
+Result bench(const std::string& args) {
+  const auto dir = test::temp_dir("bench_cli");
+  const auto out = dir + "/stdout.txt", err = dir + "/stderr.txt";
+  Result r;
+  r.code = test::run_command(fmt::format("{{ {} --threads 1 bench --config {} {} > {} 2> {}; }}", test::motif_binary(),
+                                         medium_config(), args, out, err));
+  r.out = read_file(out);
+  r.err = read_file(err);
+  return r;
+}
+
+TEST(BenchCli, TrainAndScoreWithUnsharedBaselinesInOneRun) {
+  const auto r = bench("--mode train,score --with-unshared --steps 1 --set bench.warmup=0");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("GEMM peak (measured in this run): fp32"));
+  EXPECT_THAT(r.out, HasSubstr("Ratios (samples/s over train shared-prefix"));
+  for (const char* variant : {"| train shared-prefix | ", "| train unshared groups | ", "| score shared-prefix | ",
+                              "| score unshared groups | "}) {
+    EXPECT_THAT(r.out, HasSubstr(variant)) << variant;
+  }
+  // Scoring has no backward FLOPs; training has.
+  std::smatch m;
+  const std::regex flops(R"(\| GFLOP per step \(vision / forward / backward\) \| [0-9.]+ / [0-9.]+ / ([0-9.]+) \|)");
+  std::vector<double> backward;
+  for (auto it = std::sregex_iterator(r.out.begin(), r.out.end(), flops); it != std::sregex_iterator(); ++it) {
+    backward.push_back(std::stod((*it)[1]));
+  }
+  ASSERT_EQ(backward.size(), 4u);
+  EXPECT_GT(backward[0], 0.0);
+  EXPECT_EQ(backward[2], 0.0);
+  // The last line is the first variant's samples/s, for scripts.
+  ASSERT_TRUE(std::regex_search(r.out, m, std::regex(R"(samples_per_s: ([0-9.]+)\n$)"))) << r.out;
+  EXPECT_GT(std::stod(m[1]), 0.0);
+}
+
+TEST(BenchCli, UnknownModeIsAClearError) {
+  const auto r = bench("--mode train,fly --steps 1");
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.err, HasSubstr("expected train or score, got fly"));
+}
+
+}  // namespace
+}  // namespace motif
