@@ -13,6 +13,7 @@
 #include "data/pair_stream.h"
 #include "data/pixel_values.h"
 #include "model/shared_prefix.h"
+#include "train/feature_cache.h"
 #include "train/gemm_peak.h"
 #include "train/op_profile.h"
 #include "train/session.h"
@@ -25,7 +26,8 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 struct StepInputs {
-  at::Tensor pixels;              // [N, 3, S, S]
+  at::Tensor pixels;              // [N, 3, S, S], or
+  at::Tensor features;            // [N, P, Dv] cached tower features (shards with motif cache-features)
   model::LlavaInputs plain;       // plain / unshared: full prompts (vision_features set later)
   at::Tensor plain_positions;     // [R, 1] last merged position
   model::SharedPrefixInputs shared;
@@ -36,7 +38,7 @@ struct StepInputs {
 class InputMaker {
  public:
   InputMaker(const model::LlavaConfig& c, const BenchSection& b, int64_t group, bool share,
-             const std::string& shards)
+             const std::string& shards, const data::FeatureCachePolicy& features)
       : c_(c), b_(b), group_(group), share_(share) {
     gen_ = at::make_generator<at::CPUGeneratorImpl>(1234);
     if (!shards.empty()) {
@@ -44,18 +46,22 @@ class InputMaker {
       o.mode = data::StreamMode::kGroups;
       o.shuffle = false;
       o.even_split = false;
+      o.features = features;
       stream_ = std::make_unique<data::PairStream>(shards, o);
       stream_->start_epoch(0);
     }
   }
+
+  // True when the shards carry this model's cached tower features (the steps skip the tower).
+  bool cached_features() const { return stream_ && stream_->uses_feature_cache(); }
 
   int64_t images() const { return group_ > 0 ? b_.groups * (share_ ? 1 : group_) : b_.batch; }
   int64_t rows() const { return group_ > 0 ? b_.groups * group_ : b_.batch; }
 
   StepInputs next() {
     const int64_t image_count = group_ > 0 ? b_.groups : b_.batch;
-    auto distinct = next_images(image_count);  // one per group (group mode) or per prompt (plain)
     StepInputs in;
+    auto distinct = next_images(image_count, &in.features);  // one per group or per prompt (plain)
     const int64_t rows_n = rows();
     std::vector<at::Tensor> prefixes;
     for (int64_t i = 0; i < image_count; ++i) prefixes.push_back(prefix_ids());
@@ -64,7 +70,7 @@ class InputMaker {
                                    : at::arange(rows_n, at::kLong);
     in.targets = at::randint(0, c_.text.vocab_size, {rows_n}, gen_, at::kLong);
     if (group_ > 0 && share_) {
-      in.pixels = distinct;
+      in.pixels = distinct;  // undefined with cached features
       in.shared.prefix_ids = at::stack(prefixes);
       in.shared.prefix_mask = at::ones_like(in.shared.prefix_ids);
       in.shared.continuation_ids = conts;
@@ -72,7 +78,12 @@ class InputMaker {
       in.shared.group_of_row = group_of_row;
       in.shared.logit_positions = at::full({rows_n}, b_.continuation_tokens - 1, at::kLong);
     } else {
-      in.pixels = distinct.index_select(0, group_of_row);  // every prompt carries its image
+      // every prompt carries its image
+      if (in.features.defined()) {
+        in.features = in.features.index_select(0, group_of_row);
+      } else {
+        in.pixels = distinct.index_select(0, group_of_row);
+      }
       in.plain.input_ids = at::cat({at::stack(prefixes).index_select(0, group_of_row), conts}, 1);
       in.plain.attention_mask = at::ones_like(in.plain.input_ids);
       const int64_t last = b_.prefix_tokens + c_.image_tokens() - 1 + b_.continuation_tokens - 1;
@@ -96,7 +107,8 @@ class InputMaker {
     return p;
   }
 
-  at::Tensor next_images(int64_t n) {
+  // n images as pixels [n, 3, S, S]; with cached features, those instead in *features [n, P, Dv].
+  at::Tensor next_images(int64_t n, at::Tensor* features) {
     const int64_t s = c_.vision.image_size;
     if (!stream_) return at::randn({n, 3, s, s}, gen_);
     std::vector<at::Tensor> out;
@@ -106,9 +118,17 @@ class InputMaker {
         stream_->start_epoch(++epoch_);
         continue;
       }
+      if (cached_features()) {
+        out.push_back(features_tensor(g->features));
+        continue;
+      }
       cv::Mat img = g->image;
       if (img.rows != s || img.cols != s) img = data::preprocess_u8(img, static_cast<int>(s));
       out.push_back(data::pixel_values(img));
+    }
+    if (cached_features()) {
+      *features = at::stack(out);
+      return {};
     }
     return at::stack(out);
   }
@@ -157,7 +177,9 @@ class VariantRunner {
         if (model->language_model->lm_head->weight.scalar_type() == at::kFloat) session_.adapter->merge();
       }
     }
-    maker_ = std::make_unique<InputMaker>(mc, b, group_, share, opt.shards);
+    const auto policy = opt.shards.empty() ? data::FeatureCachePolicy{}
+                                           : feature_cache_policy(model, data::FeatureCacheUse::kAuto);
+    maker_ = std::make_unique<InputMaker>(mc, b, group_, share, opt.shards, policy);
     auto& r = result_;
     r.threads = configured_threads();
     r.mode = mode;
@@ -179,6 +201,8 @@ class VariantRunner {
     sh.lora_rank = session_.adapter && !session_.adapter->merged() ? session_.adapter->config().r : 0;
     sh.language_model_trainable = config.trainable.language_model;
     r.flops = count_step_flops(mc, sh);
+    r.cached_features = maker_->cached_features();
+    if (r.cached_features) r.flops.vision = 0;  // the tower does not run
   }
 
   PhaseSeconds step() {
@@ -191,8 +215,8 @@ class VariantRunner {
     std::optional<at::NoGradGuard> no_grad;
     if (!train_) no_grad.emplace();
     t = Clock::now();
-    at::Tensor features;
-    {
+    at::Tensor features = in.features;  // cached, or the tower on the pixels:
+    if (!features.defined()) {
       std::optional<at::NoGradGuard> frozen;
       if (!tower_trains_) frozen.emplace();
       features = model->vision_features(in.pixels);
@@ -323,8 +347,8 @@ std::string bench_report(const BenchResult& r) {
       : r.layout == "shared-prefix"
           ? fmt::format("shared-prefix ({} image(s) x {} prompts)", r.images_per_step, r.prompts_per_step / std::max<int64_t>(1, r.images_per_step))
           : fmt::format("unshared groups ({} prompts as full sequences, {} images)", r.prompts_per_step, r.images_per_step);
-  line(fmt::format("motif bench: mode {} | {} | {} | {} threads | {} steps", r.mode, layout, r.precision,
-                   r.threads, r.steps));
+  line(fmt::format("motif bench: mode {} | {} | {} | {} threads | {} steps | vision: {}", r.mode, layout, r.precision,
+                   r.threads, r.steps, r.cached_features ? "cached features (tower skipped)" : "tower on pixels"));
   line(fmt::format("GEMM peak (measured in this run): fp32 {:.1f} GFLOP/s | bf16 {:.1f} GFLOP/s",
                    r.gemm_fp32_gflops, r.gemm_bf16_gflops));
   line("");

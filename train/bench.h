@@ -25,7 +25,9 @@ struct BenchOptions {
   bool share = true;           // group mode: share the image + prefix
   bool with_unshared = false;  // group mode: also run every mode without sharing (the baseline)
   int64_t steps = -1;          // -1: bench.steps
-  std::string shards;          // optional: images from these shards through the prefetching reader
+  std::string shards;          // optional: images from these shards through the prefetching reader;
+                               // shards with this model's cached features (motif cache-features
+                               // --config BENCH.yaml) feed those and the tower is skipped
   bool profile = false;        // also rank the measured steps' operators by self time
 };
 
@@ -44,6 +46,7 @@ struct BenchResult {
   PhaseSeconds seconds;  // per step (mean over measured steps)
   double samples_per_s = 0, tokens_per_s = 0, achieved_gflops = 0, peak_fraction = 0;
   int64_t peak_rss_mb = 0;
+  bool cached_features = false;  // --shards carried this model's cached tower features
   std::string op_table;  // with BenchOptions.profile: top operators by self time (markdown)
 };
 

@@ -6,7 +6,8 @@
 model: {preset: bench-medium-336, init_seed: 0}
 tokenizer: tests/fixtures/hf-tiny/tokenizer/tokenizer.model
 lora: {r: 8, alpha: 16, dropout: 0.0,
-       target_modules: [q_proj, k_proj, v_proj, o_proj, gate_proj, up_proj, down_proj]}
+       # The LLM's q,k,v,o,gate,up,down only: a PEFT list would also hit CLIP's q/k/v_proj.
+       target_regex: '.*language_model.*\.(q_proj|k_proj|v_proj|o_proj|gate_proj|up_proj|down_proj)'}
 trainable: {projector: true, vision_tower: false, language_model: false}
 optim: {lr: 1.0e-4, projector_lr: 1.0e-4}
 train: {threads: 0, bf16: false}

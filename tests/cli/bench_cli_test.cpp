@@ -67,6 +67,28 @@ TEST(BenchCli, TrainAndScoreWithUnsharedBaselinesInOneRun) {
   EXPECT_GT(std::stod(m[1]), 0.0);
 }
 
+// Shards with the bench model's cached tower features: the steps skip the tower (vision time and
+// FLOPs 0); without the cache the same shards feed pixels through the tower.
+TEST(BenchCli, CachedFeaturesSkipTheTower) {
+  const auto dir = test::temp_dir("bench_cli_cache");
+  const auto m = test::motif_binary();
+  ASSERT_EQ(test::run_command(fmt::format("{} synth --out {}/data --human 2 --robot 2 --seed 4 --frames 8 --frame-size 64 "
+                                          "> /dev/null 2>&1", m, dir)), 0);
+  ASSERT_EQ(test::run_command(fmt::format("{} build-shards --manifest {}/data/manifest.json --root {}/data --out "
+                                          "{}/shards --representation traj --negatives 3 --image-size 112 > /dev/null 2>&1",
+                                          m, dir, dir, dir)), 0);
+  const auto pixels = bench(fmt::format("--mode score --steps 1 --set bench.warmup=0 --shards {}/shards", dir));
+  ASSERT_EQ(pixels.code, 0) << pixels.err;
+  EXPECT_THAT(pixels.out, HasSubstr("vision: tower on pixels"));
+  ASSERT_EQ(test::run_command(fmt::format("{} cache-features --shards {}/shards --config {} > /dev/null 2>&1", m, dir,
+                                          medium_config())), 0);
+  const auto cached = bench(fmt::format("--mode score --steps 1 --set bench.warmup=0 --shards {}/shards", dir));
+  ASSERT_EQ(cached.code, 0) << cached.err;
+  EXPECT_THAT(cached.out, HasSubstr("vision: cached features (tower skipped)"));
+  EXPECT_THAT(cached.out, HasSubstr("| GFLOP per step (vision / forward / backward) | 0.00 / "));
+  EXPECT_THAT(cached.out, HasSubstr("| vision tower | 0.0000 |"));
+}
+
 TEST(BenchCli, UnknownModeIsAClearError) {
   const auto r = bench("--mode train,fly --steps 1");
   EXPECT_NE(r.code, 0);
