@@ -152,6 +152,13 @@ int64_t peak_rss_mb() {
 
 namespace {
 
+// What one step computed, for comparing precisions on the same inputs.
+struct StepProbe {
+  at::Tensor logits;               // [R, V] fp32
+  double loss = 0;
+  std::vector<at::Tensor> grads;   // per trainable tensor (fp32 masters), before the optimizer
+};
+
 // One measured variant (mode × sharing): its own session, optimizer and inputs, stepped in turn
 // with the others so that every variant sees the same machine.
 class VariantRunner {
@@ -205,7 +212,7 @@ class VariantRunner {
     if (r.cached_features) r.flops.vision = 0;  // the tower does not run
   }
 
-  PhaseSeconds step() {
+  PhaseSeconds step(StepProbe* probe = nullptr) {
     auto& model = session_.model;
     const auto& sh = result_.shape;
     PhaseSeconds p;
@@ -238,12 +245,21 @@ class VariantRunner {
       logits = model->forward(in.plain, fo).logits.squeeze(1);
     }
     auto loss = at::cross_entropy_loss(logits.to(at::kFloat), in.targets);
-    (void)loss.item<double>();
+    const double loss_value = loss.item<double>();
     p.forward = seconds_since(t);
+    if (probe != nullptr) {
+      probe->logits = logits.detach().to(at::kFloat).clone();
+      probe->loss = loss_value;
+    }
     if (train_) {
       t = Clock::now();
       loss.backward();
       p.backward = seconds_since(t);
+      if (probe != nullptr) {
+        for (const auto& param : params_) {
+          probe->grads.push_back(param.grad().defined() ? param.grad().detach().clone() : at::zeros_like(param));
+        }
+      }
       t = Clock::now();
       if (config_.optim.max_grad_norm > 0) torch::nn::utils::clip_grad_norm_(params_, config_.optim.max_grad_norm);
       optimizer_->step();
@@ -266,6 +282,28 @@ class VariantRunner {
   std::unique_ptr<InputMaker> maker_;
   BenchResult result_;
 };
+
+// bf16 (frozen weights) against fp32 on the same weights and the same first-step inputs.
+Bf16Deviation measure_bf16_deviation(const TrainConfig& config, const BenchOptions& opt) {
+  TrainConfig fp32 = config;
+  fp32.train.bf16 = false;
+  VariantRunner bf16_run(config, opt, "train", opt.share), fp32_run(fp32, opt, "train", opt.share);
+  StepProbe a, b;
+  bf16_run.step(&a);
+  fp32_run.step(&b);
+  Bf16Deviation d;
+  d.max_logit_diff = (a.logits - b.logits).abs().max().item<double>();
+  d.max_abs_logit = b.logits.abs().max().item<double>();
+  d.max_prob_diff = (at::softmax(a.logits, -1) - at::softmax(b.logits, -1)).abs().max().item<double>();
+  d.loss_diff = std::abs(a.loss - b.loss);
+  double diff2 = 0, ref2 = 0;
+  for (size_t i = 0; i < a.grads.size() && i < b.grads.size(); ++i) {
+    diff2 += (a.grads[i] - b.grads[i]).pow(2).sum().item<double>();
+    ref2 += b.grads[i].pow(2).sum().item<double>();
+  }
+  d.grad_relative_error = ref2 > 0 ? std::sqrt(diff2 / ref2) : 0.0;
+  return d;
+}
 
 std::vector<std::string> split_modes(const std::string& list) {
   std::vector<std::string> out;
@@ -295,6 +333,11 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
   log_info("bench: measuring the GEMM peak (fp32, bf16) on {} threads", configured_threads());
   const double fp32 = measure_gemm_gflops(at::kFloat), bf16 = measure_gemm_gflops(at::kBFloat16);
 
+  std::optional<Bf16Deviation> deviation;
+  if (config.train.bf16) {
+    log_info("bench: bf16 against fp32 on the first step's inputs");
+    deviation = measure_bf16_deviation(config, opt);
+  }
   std::vector<std::unique_ptr<VariantRunner>> runners;
   for (const auto& mode : modes) {
     runners.push_back(std::make_unique<VariantRunner>(config, opt, mode, opt.share));
@@ -333,6 +376,7 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
     r.achieved_gflops = r.flops.total() / step_s / 1e9;
     r.peak_fraction = r.achieved_gflops / (config.train.bf16 ? bf16 : fp32);
     r.peak_rss_mb = peak_rss_mb();
+    r.bf16_deviation = deviation;
     if (opt.profile && v == 0) r.op_table = profile.table(steps) + "\nBy input shapes:\n" + profile.shapes_table(steps);
     out.push_back(std::move(r));
   }
@@ -384,6 +428,12 @@ std::string bench_report(const std::vector<BenchResult>& results) {
   MOTIF_CHECK(!results.empty(), "bench_report: no results");
   std::string out;
   for (const auto& r : results) out += bench_report(r) + "\n";
+  if (results.front().bf16_deviation) {
+    const auto& d = *results.front().bf16_deviation;
+    out += fmt::format("bf16 against fp32 (same weights, first step's inputs): max |Δ answer logit| {:.3g} (max |logit| "
+                       "{:.3g}), max |Δ softmax prob| {:.3g}, |Δ loss| {:.3g}, gradient relative error {:.3g}\n\n",
+                       d.max_logit_diff, d.max_abs_logit, d.max_prob_diff, d.loss_diff, d.grad_relative_error);
+  }
   if (results.size() > 1) {
     const auto& first = results.front();
     out += fmt::format("Ratios (samples/s over {} {}, steps interleaved in this run):\n\n", first.mode, first.layout);

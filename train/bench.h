@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,14 @@ struct PhaseSeconds {
   double total() const { return data + vision + forward + backward + optimizer; }
 };
 
+// train.bf16 against fp32 on the same weights and inputs (one training step's forward/backward).
+struct Bf16Deviation {
+  double max_logit_diff = 0, max_abs_logit = 0;  // answer logits
+  double max_prob_diff = 0;                      // softmax over the vocabulary
+  double loss_diff = 0;
+  double grad_relative_error = 0;                // ‖g_bf16 − g_fp32‖ / ‖g_fp32‖ over all trainable tensors
+};
+
 struct BenchResult {
   std::string mode, layout, precision;  // layout: plain | shared-prefix | unshared groups
   int threads = 1;
@@ -46,7 +55,8 @@ struct BenchResult {
   PhaseSeconds seconds;  // per step (mean over measured steps)
   double samples_per_s = 0, tokens_per_s = 0, achieved_gflops = 0, peak_fraction = 0;
   int64_t peak_rss_mb = 0;
-  bool cached_features = false;  // --shards carried this model's cached tower features
+  bool cached_features = false;
+  std::optional<Bf16Deviation> bf16_deviation;  // with train.bf16  // --shards carried this model's cached tower features
   std::string op_table;  // with BenchOptions.profile: top operators by self time (markdown)
 };
 

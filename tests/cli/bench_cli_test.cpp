@@ -89,6 +89,21 @@ TEST(BenchCli, CachedFeaturesSkipTheTower) {
   EXPECT_THAT(cached.out, HasSubstr("| vision tower | 0.0000 |"));
 }
 
+// train.bf16 reports its deviation from fp32 on the same weights and inputs: small, not zero.
+TEST(BenchCli, Bf16ReportsItsDeviationFromFp32) {
+  const auto r = bench("--mode score --steps 1 --set bench.warmup=0 --set train.bf16=true");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.out, m, std::regex(R"(bf16 against fp32 .*max \|Δ answer logit\| ([0-9.e-]+) .*)"
+                                                     R"(gradient relative error ([0-9.e-]+))")))
+      << r.out;
+  const double logit = std::stod(m[1]), grad = std::stod(m[2]);
+  EXPECT_GT(logit, 0.0);
+  EXPECT_LT(logit, 0.5);
+  EXPECT_GT(grad, 0.0);
+  EXPECT_LT(grad, 0.1);
+}
+
 TEST(BenchCli, UnknownModeIsAClearError) {
   const auto r = bench("--mode train,fly --steps 1");
   EXPECT_NE(r.code, 0);
