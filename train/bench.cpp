@@ -331,7 +331,8 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
   const auto modes = split_modes(opt.mode);
   configure_threads(static_cast<int>(config.train.threads));
   log_info("bench: measuring the GEMM peak (fp32, bf16) on {} threads", configured_threads());
-  const double fp32 = measure_gemm_gflops(at::kFloat), bf16 = measure_gemm_gflops(at::kBFloat16);
+  const double fp32 = measure_gemm_gflops(at::kFloat, b.peak_seconds);
+  const double bf16 = measure_gemm_gflops(at::kBFloat16, b.peak_seconds);
 
   std::optional<Bf16Deviation> deviation;
   if (config.train.bf16) {

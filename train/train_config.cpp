@@ -47,6 +47,7 @@ void TrainConfig::validate() const {
   need(bench.prefix_tokens >= 2 && bench.continuation_tokens >= 1, "bench",
        "prefix_tokens >= 2 and continuation_tokens >= 1");
   need(bench.steps > 0 && bench.warmup >= 0, "bench.steps", "steps > 0, warmup >= 0");
+  need(bench.peak_seconds > 0, "bench.peak_seconds", "must be > 0");
   need(checkpoint.keep_last >= 1, "checkpoint.keep_last", "must be >= 1");
   need(lora.enabled || trainable.projector || trainable.vision_tower || trainable.language_model,
        "trainable", "nothing would train");
@@ -154,6 +155,7 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
     r.get("continuation_tokens", c.bench.continuation_tokens);
     r.get("steps", c.bench.steps);
     r.get("warmup", c.bench.warmup);
+    r.get("peak_seconds", c.bench.peak_seconds);
     r.reject_unknown();
   }
   if (auto n = top.child("output")) {
@@ -232,7 +234,8 @@ std::string to_yaml(const TrainConfig& c) {
     << c.bench.batch << YAML::Key << "groups" << YAML::Value << c.bench.groups << YAML::Key << "group"
     << YAML::Value << c.bench.group << YAML::Key << "prefix_tokens" << YAML::Value << c.bench.prefix_tokens
     << YAML::Key << "continuation_tokens" << YAML::Value << c.bench.continuation_tokens << YAML::Key << "steps"
-    << YAML::Value << c.bench.steps << YAML::Key << "warmup" << YAML::Value << c.bench.warmup << YAML::EndMap;
+    << YAML::Value << c.bench.steps << YAML::Key << "warmup" << YAML::Value << c.bench.warmup << YAML::Key << "peak_seconds"
+    << YAML::Value << c.bench.peak_seconds << YAML::EndMap;
   e << YAML::Key << "output" << YAML::Value << YAML::BeginMap << YAML::Key << "dir" << YAML::Value
     << c.output_dir << YAML::EndMap;
   e << YAML::EndMap;

@@ -97,6 +97,7 @@ struct BenchSection {
   int64_t continuation_tokens = 36;  // text tokens per prompt after the shared part
   int64_t steps = 10;                // measured steps
   int64_t warmup = 2;                // steps run before measuring
+  double peak_seconds = 0.6;         // GEMM peak: timed window per matrix size (fp32 and bf16)
 };
 
 struct CheckpointSection {

@@ -22,10 +22,9 @@ std::string read_file(const std::string& path) {
   return ss.str();
 }
 
-std::string medium_config() {
-  return (fs::path(test::fixture("hf-tiny")).parent_path().parent_path().parent_path() / "configs/bench/medium.yaml")
-      .string();
-}
+std::string repo_root() { return fs::path(test::fixture("hf-tiny")).parent_path().parent_path().parent_path().string(); }
+
+std::string medium_config() { return repo_root() + "/configs/bench/medium.yaml"; }
 
 struct Result {
   int code = 0;
@@ -36,8 +35,9 @@ Result bench(const std::string& args) {
   const auto dir = test::temp_dir("bench_cli");
   const auto out = dir + "/stdout.txt", err = dir + "/stderr.txt";
   Result r;
-  r.code = test::run_command(fmt::format("{{ {} --threads 1 bench --config {} {} > {} 2> {}; }}", test::motif_binary(),
-                                         medium_config(), args, out, err));
+  // From the repository root: the bench configs name the fixture tokenizer relative to it.
+  r.code = test::run_command(fmt::format("{{ cd {} && {} --threads 1 bench --config {} --set bench.peak_seconds=0.05 {} > {} 2> {}; }}", repo_root(),
+                                         test::motif_binary(), medium_config(), args, out, err));
   r.out = read_file(out);
   r.err = read_file(err);
   return r;
@@ -80,8 +80,8 @@ TEST(BenchCli, CachedFeaturesSkipTheTower) {
   const auto pixels = bench(fmt::format("--mode score --steps 1 --set bench.warmup=0 --shards {}/shards", dir));
   ASSERT_EQ(pixels.code, 0) << pixels.err;
   EXPECT_THAT(pixels.out, HasSubstr("vision: tower on pixels"));
-  ASSERT_EQ(test::run_command(fmt::format("{} cache-features --shards {}/shards --config {} > /dev/null 2>&1", m, dir,
-                                          medium_config())), 0);
+  ASSERT_EQ(test::run_command(fmt::format("cd {} && {} cache-features --shards {}/shards --config {} > /dev/null 2>&1",
+                                          repo_root(), m, dir, medium_config())), 0);
   const auto cached = bench(fmt::format("--mode score --steps 1 --set bench.warmup=0 --shards {}/shards", dir));
   ASSERT_EQ(cached.code, 0) << cached.err;
   EXPECT_THAT(cached.out, HasSubstr("vision: cached features (tower skipped)"));

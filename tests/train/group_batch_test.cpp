@@ -45,7 +45,7 @@ std::vector<std::vector<Example>> first_groups(int n) {
     if (!g) break;
     auto& members = out.emplace_back();
     for (const auto& p : g->pairs) {
-      members.push_back({g->image, p.task, p.motion, p.label, p.category, p.agent, p.split, p.demo_id});
+      members.push_back({g->image, p.task, p.motion, p.label, p.category, p.agent, p.split, p.demo_id, {}});
     }
   }
   return out;
