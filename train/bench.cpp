@@ -219,8 +219,8 @@ class VariantRunner {
     auto t = Clock::now();
     auto in = maker_->next();
     p.data = seconds_since(t);
-    std::optional<at::NoGradGuard> no_grad;
-    if (!train_) no_grad.emplace();
+    std::optional<c10::InferenceMode> inference;  // scoring: as motif eval/score/rank run it
+    if (!train_) inference.emplace();
     t = Clock::now();
     at::Tensor features = in.features;  // cached, or the tower on the pixels:
     if (!features.defined()) {

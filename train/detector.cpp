@@ -1,5 +1,7 @@
 #include "train/detector.h"
 
+#include <c10/core/InferenceMode.h>
+
 #include <torch/torch.h>
 
 #include "common/error.h"
@@ -27,7 +29,7 @@ std::vector<Scored> score_answer_logits(const at::Tensor& answer_logits, int64_t
 }
 
 std::vector<Scored> score_batch(model::Llava& model, const BatchBuilder& builder, const Batch& batch) {
-  at::NoGradGuard no_grad;
+  c10::InferenceMode inference;  // no autograd bookkeeping at all (version counters, views)
   model::LlavaInputs in = batch.inputs;
   in.labels = at::Tensor();  // scoring needs no loss
   model::ForwardOptions opts;
@@ -38,7 +40,7 @@ std::vector<Scored> score_batch(model::Llava& model, const BatchBuilder& builder
 }
 
 std::vector<Scored> score_group_batch(model::Llava& model, const BatchBuilder& builder, const GroupBatch& batch) {
-  at::NoGradGuard no_grad;
+  c10::InferenceMode inference;
   const auto logits = model::forward_shared_prefix(*model, batch.inputs).logits;  // (R, V)
   return score_answer_logits(logits, builder.digit_id(0), builder.digit_id(1));
 }
