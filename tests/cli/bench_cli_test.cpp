@@ -15,16 +15,7 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string repo_root() { return fs::path(test::fixture("hf-tiny")).parent_path().parent_path().parent_path().string(); }
-
-std::string medium_config() { return repo_root() + "/configs/bench/medium.yaml"; }
+std::string medium_config() { return test::repo_root() + "/configs/bench/medium.yaml"; }
 
 struct Result {
   int code = 0;
@@ -36,10 +27,10 @@ Result bench(const std::string& args) {
   const auto out = dir + "/stdout.txt", err = dir + "/stderr.txt";
   Result r;
   // From the repository root: the bench configs name the fixture tokenizer relative to it.
-  r.code = test::run_command(fmt::format("{{ cd {} && {} --threads 1 bench --config {} --set bench.peak_seconds=0.05 {} > {} 2> {}; }}", repo_root(),
+  r.code = test::run_command(fmt::format("{{ cd {} && {} --threads 1 bench --config {} --set bench.peak_seconds=0.05 {} > {} 2> {}; }}", test::repo_root(),
                                          test::motif_binary(), medium_config(), args, out, err));
-  r.out = read_file(out);
-  r.err = read_file(err);
+  r.out = test::read_file(out);
+  r.err = test::read_file(err);
   return r;
 }
 
@@ -81,7 +72,7 @@ TEST(BenchCli, CachedFeaturesSkipTheTower) {
   ASSERT_EQ(pixels.code, 0) << pixels.err;
   EXPECT_THAT(pixels.out, HasSubstr("vision: tower on pixels"));
   ASSERT_EQ(test::run_command(fmt::format("cd {} && {} cache-features --shards {}/shards --config {} > /dev/null 2>&1",
-                                          repo_root(), m, dir, medium_config())), 0);
+                                          test::repo_root(), m, dir, medium_config())), 0);
   const auto cached = bench(fmt::format("--mode score --steps 1 --set bench.warmup=0 --shards {}/shards", dir));
   ASSERT_EQ(cached.code, 0) << cached.err;
   EXPECT_THAT(cached.out, HasSubstr("vision: cached features (tower skipped)"));

@@ -29,17 +29,6 @@ using ::testing::HasSubstr;
 const char* kTask = "shake the bottle";
 const char* kMotion = "move up and down 3 times";
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string repo_root() {
-  return fs::path(test::fixture("hf-tiny")).parent_path().parent_path().parent_path().string();
-}
-
 struct Result {
   int code = 0;
   std::string out, err;
@@ -50,8 +39,8 @@ Result motif(const std::string& args, const std::string& dir) {
   const auto out = dir + "/stdout.txt", err = dir + "/stderr.txt";
   Result r;
   r.code = test::run_command(fmt::format("{{ {} --threads 1 {} > {} 2> {}; }}", test::motif_binary(), args, out, err));
-  r.out = read_file(out);
-  r.err = read_file(err);
+  r.out = test::read_file(out);
+  r.err = test::read_file(err);
   return r;
 }
 
@@ -183,7 +172,7 @@ TEST_F(DetectorCli, ImageOfTheRenderedDemoScoresLikeTheDemo) {
   // A stand-alone copy of the folder with trajectory.json instead of the manifest entry: same score.
   const auto copy = dir + "/standalone";
   fs::copy(w.demos[1], copy, fs::copy_options::recursive);
-  const auto manifest = nlohmann::json::parse(read_file(w.synth + "/manifest.json"));
+  const auto manifest = nlohmann::json::parse(test::read_file(w.synth + "/manifest.json"));
   for (const auto& e : manifest) {
     if (e.at("id") == id) std::ofstream(copy + "/trajectory.json") << e.at("trajectory").dump();
   }
@@ -209,7 +198,7 @@ TEST_F(DetectorCli, RankOrdersByP1AndLogitDifference) {
   EXPECT_THAT(r.err, HasSubstr("demos scored"));  // progress
   EXPECT_THAT(r.out, HasSubstr("| rank | demo | P(1) | logit diff | rank by logit diff |"));
 
-  std::istringstream lines(read_file(csv));
+  std::istringstream lines(test::read_file(csv));
   std::string line;
   std::getline(lines, line);
   EXPECT_EQ(line, "rank,demo,p1,logit_diff,rank_logit_diff,kind,path");
@@ -255,7 +244,7 @@ TEST_F(DetectorCli, RankOrdersByP1AndLogitDifference) {
                             kMotion, pool, md))
                 .code,
             0);
-  const auto text = read_file(md);
+  const auto text = test::read_file(md);
   EXPECT_THAT(text, HasSubstr("| rank | demo |"));
   EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 3 + 1 + 2 + 2) << text;  // heading, blank, header + sep, 2 rows
 }
@@ -345,7 +334,7 @@ TEST_F(DetectorCli, RunFolderUsesItsShardsRepresentation) {
   r = run(fmt::format("train --config {}/configs/tiny.yaml --set tokenizer={} --set data.shards={} --set train.threads=1 "
                       "--set train.max_steps=3 --set train.batch_size=4 --set checkpoint.every_steps=0 "
                       "--set eval.max_items=4 --out {}",
-                      repo_root(), test::fixture("hf-tiny/tokenizer/tokenizer.model"), shards, run_dir));
+                      test::repo_root(), test::fixture("hf-tiny/tokenizer/tokenizer.model"), shards, run_dir));
   ASSERT_EQ(r.code, 0) << r.err;
   const auto motion = fmt::format("--task \"{}\" --motion \"{}\" --json", kTask, kMotion);
   const auto by_run = parse_json(run(fmt::format("score --run {} --demo {} {}", run_dir, w.demos[2], motion)));

@@ -12,11 +12,6 @@ namespace motif::model {
 namespace {
 using ::testing::HasSubstr;
 
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
 void write_bytes(const std::string& path, const std::string& bytes) {
   std::ofstream out(path, std::ios::binary);
   out << bytes;
@@ -52,8 +47,8 @@ TEST(Safetensors, RoundTripIsByteStableAndSorted) {
   EXPECT_EQ(a->metadata().at("format"), "pt");
   std::reverse(tensors.begin(), tensors.end());
   write_safetensors(dir + "/b.safetensors", tensors, {{"k", "v"}});
-  EXPECT_EQ(read_bytes(dir + "/a.safetensors"), read_bytes(dir + "/b.safetensors"));
-  const auto bytes = read_bytes(dir + "/a.safetensors");
+  EXPECT_EQ(test::read_file(dir + "/a.safetensors"), test::read_file(dir + "/b.safetensors"));
+  const auto bytes = test::read_file(dir + "/a.safetensors");
   uint64_t n = 0;
   std::memcpy(&n, bytes.data(), 8);
   EXPECT_EQ(n % 8, 0u);
@@ -76,7 +71,7 @@ TEST(Safetensors, MixedDtypesRoundTrip) {
 
 TEST(Safetensors, TruncatedFileNamesFileAndTensor) {
   const auto dir = test::temp_dir("st");
-  const auto bytes = read_bytes(test::fixture("hf-tiny/inputs.safetensors"));
+  const auto bytes = test::read_file(test::fixture("hf-tiny/inputs.safetensors"));
   const auto path = dir + "/truncated.safetensors";
   write_bytes(path, bytes.substr(0, bytes.size() - 100));
   const auto msg = message_of([&] { SafetensorsFile::open(path); });

@@ -134,44 +134,14 @@ void freeze_all(Llava& model) {
   for (auto& p : model->parameters()) p.requires_grad_(false);
 }
 
-TEST(SharedPrefix, FixtureWithLoraMatchesUnshared) {
-  auto model = fixture_model();
-  freeze_all(model);
-  lora::LoraConfig lc;
-  lc.r = 4;
-  lc.lora_alpha = 8;
-  auto adapter = lora::inject_lora(model, lc, 3);
-  {
-    at::NoGradGuard no_grad;  // PEFT starts B at zero; give it values so A gets gradients
-    for (const auto& p : adapter.named_parameters()) {
-      if (p.first.find("lora_B") != std::string::npos) p.second.normal_(0.0, 0.05);
-    }
-  }
-  for (auto& p : model->multi_modal_projector->parameters()) p.requires_grad_(true);
-  model->eval();
-  const auto cs = make_case(model->config, {7, 9}, {3, 4}, 11);
-  // 2 layers x 7 targets x (A, B) + projector (2 weights, 2 biases)
-  expect_shared_equals_plain(model, cs, 1e-5, 2 * 7 * 2 + 4);
-}
+struct LoraModel {
+  Llava model;
+  lora::Adapter adapter;
+};
 
-TEST(SharedPrefix, RandomGqaModelEverythingTrainable) {
-  auto config = load_hf_config(test::fixture("hf-tiny/config.json"));
-  config.text.hidden_size = 64;
-  config.text.num_attention_heads = 4;
-  config.text.num_key_value_heads = 2;  // grouped-query attention
-  config.text.num_hidden_layers = 3;
-  config.text.intermediate_size = 96;
-  Llava model(config, at::TensorOptions().dtype(at::kFloat));
-  init_random_weights(model, 5);
-  for (auto& p : model->parameters()) p.requires_grad_(true);
-  model->train();
-  const auto cs = make_case(config, {5, 11, 8}, {1, 5, 2}, 12);
-  expect_shared_equals_plain(model, cs, 1e-5, 20);
-}
-
-// Equal groups: the prefix attention runs folded (one GEMM per group and kv head); prefixes of
-// different lengths exercise the prefix key bias.
-TEST(SharedPrefix, FixtureWithLoraEqualGroupsFoldedMatchesUnshared) {
+// hf-tiny frozen, LoRA r 4 α 8 on the LLM with B ~ N(0, 0.05) (PEFT starts B at zero; values make
+// A get gradients), projector trainable, eval mode.
+LoraModel fixture_with_lora() {
   auto model = fixture_model();
   freeze_all(model);
   lora::LoraConfig lc;
@@ -186,6 +156,42 @@ TEST(SharedPrefix, FixtureWithLoraEqualGroupsFoldedMatchesUnshared) {
   }
   for (auto& p : model->multi_modal_projector->parameters()) p.requires_grad_(true);
   model->eval();
+  return {model, std::move(adapter)};
+}
+
+// Random small model with grouped-query attention (4 heads, 2 kv heads), 3 layers, all trainable.
+Llava random_gqa_model(uint64_t seed) {
+  auto config = load_hf_config(test::fixture("hf-tiny/config.json"));
+  config.text.hidden_size = 64;
+  config.text.num_attention_heads = 4;
+  config.text.num_key_value_heads = 2;
+  config.text.num_hidden_layers = 3;
+  config.text.intermediate_size = 96;
+  Llava model(config, at::TensorOptions().dtype(at::kFloat));
+  init_random_weights(model, seed);
+  for (auto& p : model->parameters()) p.requires_grad_(true);
+  model->train();
+  return model;
+}
+
+TEST(SharedPrefix, FixtureWithLoraMatchesUnshared) {
+  auto [model, adapter] = fixture_with_lora();
+  const auto cs = make_case(model->config, {7, 9}, {3, 4}, 11);
+  // 2 layers x 7 targets x (A, B) + projector (2 weights, 2 biases)
+  expect_shared_equals_plain(model, cs, 1e-5, 2 * 7 * 2 + 4);
+}
+
+TEST(SharedPrefix, RandomGqaModelEverythingTrainable) {
+  auto model = random_gqa_model(5);
+  const auto& config = model->config;
+  const auto cs = make_case(config, {5, 11, 8}, {1, 5, 2}, 12);
+  expect_shared_equals_plain(model, cs, 1e-5, 20);
+}
+
+// Equal groups: the prefix attention runs folded (one GEMM per group and kv head); prefixes of
+// different lengths exercise the prefix key bias.
+TEST(SharedPrefix, FixtureWithLoraEqualGroupsFoldedMatchesUnshared) {
+  auto [model, adapter] = fixture_with_lora();
   const auto cs = make_case(model->config, {7, 9}, {4, 4}, 13);
   expect_shared_equals_plain(model, cs, 1e-5, 2 * 7 * 2 + 4);
   SharedPrefixOptions per_row;
@@ -194,16 +200,8 @@ TEST(SharedPrefix, FixtureWithLoraEqualGroupsFoldedMatchesUnshared) {
 }
 
 TEST(SharedPrefix, RandomGqaEqualGroupsFoldedEverythingTrainable) {
-  auto config = load_hf_config(test::fixture("hf-tiny/config.json"));
-  config.text.hidden_size = 64;
-  config.text.num_attention_heads = 4;
-  config.text.num_key_value_heads = 2;  // grouped-query attention: folded rows span rep heads
-  config.text.num_hidden_layers = 3;
-  config.text.intermediate_size = 96;
-  Llava model(config, at::TensorOptions().dtype(at::kFloat));
-  init_random_weights(model, 6);
-  for (auto& p : model->parameters()) p.requires_grad_(true);
-  model->train();
+  auto model = random_gqa_model(6);  // folded rows span the kv heads' repeated query heads
+  const auto& config = model->config;
   const auto cs = make_case(config, {5, 11, 8}, {3, 3, 3}, 14);
   expect_shared_equals_plain(model, cs, 1e-5, 20);
 }

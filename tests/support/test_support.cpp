@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <mutex>
 #include <vector>
 
@@ -17,6 +19,18 @@ std::string fixture(const std::string& rel) {
   const std::string path = std::string(MOTIF_FIXTURES_DIR) + "/" + rel;
   if (!fs::exists(path)) throw std::runtime_error("missing test fixture: " + path);
   return path;
+}
+
+std::string repo_root() {
+  // tests/fixtures/hf-tiny -> repository root
+  return fs::path(fixture("hf-tiny")).parent_path().parent_path().parent_path().string();
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 namespace {

@@ -15,6 +15,12 @@ std::string fixture(const std::string& rel);
 // A fresh empty directory under $TMPDIR, removed at process exit.
 std::string temp_dir(const std::string& tag);
 
+// The repository root (the fixtures live in tests/fixtures below it).
+std::string repo_root();
+
+// A whole file as bytes ("" when it cannot be read).
+std::string read_file(const std::string& path);
+
 // Path of the built motif binary.
 std::string motif_binary();
 

@@ -38,17 +38,6 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-std::string repo_root() {
-  return fs::path(test::fixture("hf-tiny")).parent_path().parent_path().parent_path().string();
-}
-
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 // Shards of `motif synth` demos for the tiny model (28 px), built once per binary.
 const std::string& base_shards() {
   static const std::string shards = [] {
@@ -87,7 +76,7 @@ std::vector<std::string> tiny_overrides(const std::string& shards, int64_t init_
 
 // The tiny training session exactly as `motif train` builds it (LoRA + projector train).
 Session tiny_session(const std::string& shards, int64_t init_seed = 1) {
-  Session s = open_session(load_train_config(repo_root() + "/configs/tiny.yaml", tiny_overrides(shards, init_seed)));
+  Session s = open_session(load_train_config(test::repo_root() + "/configs/tiny.yaml", tiny_overrides(shards, init_seed)));
   select_trainable(s);
   return s;
 }
@@ -421,12 +410,12 @@ TEST_F(FeatureCacheTest, RerunningSkipsCurrentShardsAndRewritesOthers) {
   const auto first = cache_features(s.model, dir, cache_options("f32"));
   const auto shards = data::list_shards(dir);
   std::vector<std::string> bytes;
-  for (const auto& p : shards) bytes.push_back(read_bytes(p));
+  for (const auto& p : shards) bytes.push_back(test::read_file(p));
   const auto again = cache_features(s.model, dir, cache_options("f32"));
   EXPECT_EQ(again.shards_written, 0);
   EXPECT_EQ(again.shards_skipped, static_cast<int64_t>(shards.size()));
   EXPECT_EQ(again.images, 0);
-  for (size_t i = 0; i < shards.size(); ++i) EXPECT_EQ(read_bytes(shards[i]), bytes[i]) << shards[i] << " changed";
+  for (size_t i = 0; i < shards.size(); ++i) EXPECT_EQ(test::read_file(shards[i]), bytes[i]) << shards[i] << " changed";
   // --force rewrites with identical features; another dtype replaces the cache.
   auto forced = cache_options("f32");
   forced.force = true;
@@ -443,7 +432,7 @@ TEST_F(FeatureCacheTest, RerunningSkipsCurrentShardsAndRewritesOthers) {
 TEST_F(FeatureCacheTest, InterruptedRewriteLeavesTheShardUntouched) {
   const auto dir = copy_shards("featcache_crash");
   const auto path = data::list_shards(dir).front();
-  const auto before = read_bytes(path);
+  const auto before = test::read_file(path);
   {
     data::ShardReader r(path);
     data::ShardFeatureInfo info;
@@ -457,7 +446,7 @@ TEST_F(FeatureCacheTest, InterruptedRewriteLeavesTheShardUntouched) {
     w.write(0, 1, one.data());
     EXPECT_THAT(error_of([&] { w.finish(); }), HasSubstr("image 1 of"));  // not every image written
   }  // destroyed without a successful finish: the copy goes, the shard stays
-  EXPECT_EQ(read_bytes(path), before);
+  EXPECT_EQ(test::read_file(path), before);
   for (const auto& e : fs::directory_iterator(dir)) {
     EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << "left behind: " << e.path();
   }
@@ -474,14 +463,14 @@ TEST_F(FeatureCacheTest, TrainingWithTheCacheMatchesTrainingWithout) {
                                 test::fixture("hf-tiny/tokenizer/tokenizer.model"), dir);
   std::string log;
   ASSERT_EQ(test::run_command(fmt::format("{} cache-features --shards {} --config {}/configs/tiny.yaml {} --batch 8",
-                                          test::motif_binary(), dir, repo_root(), sets),
+                                          test::motif_binary(), dir, test::repo_root(), sets),
                               &log),
             0)
       << log;
   EXPECT_THAT(log, HasSubstr("summary: images "));
   EXPECT_THAT(log, HasSubstr("images/s"));
   ASSERT_EQ(test::run_command(fmt::format("{} cache-features --shards {} --config {}/configs/tiny.yaml {}",
-                                          test::motif_binary(), dir, repo_root(), sets),
+                                          test::motif_binary(), dir, test::repo_root(), sets),
                               &log),
             0)
       << log;
@@ -491,7 +480,7 @@ TEST_F(FeatureCacheTest, TrainingWithTheCacheMatchesTrainingWithout) {
     EXPECT_EQ(test::run_command(fmt::format("{} train --config {}/configs/tiny.yaml {} --set train.max_steps=6 "
                                             "--set train.log_every=1 --set checkpoint.every_steps=0 "
                                             "--set eval.max_items=8 --set data.use_feature_cache={} --out {}",
-                                            test::motif_binary(), repo_root(), sets, use, run),
+                                            test::motif_binary(), test::repo_root(), sets, use, run),
                                 &out),
               0)
         << out;

@@ -18,10 +18,6 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-std::string repo_root() {
-  return fs::path(test::fixture("hf-tiny")).parent_path().parent_path().parent_path().string();
-}
-
 struct SweepTest : ::testing::Test {
   std::string dir = test::temp_dir("sweep");
   std::string sweep = dir + "/sweep";
@@ -47,7 +43,7 @@ cells:
   - {{human: true, robot: 0}}
 eval: {{max_items: 12, batch_size: 8}}
 )",
-                    fmt::arg("out", sweep), fmt::arg("root", repo_root()),
+                    fmt::arg("out", sweep), fmt::arg("root", test::repo_root()),
                     fmt::arg("tok", test::fixture("hf-tiny/tokenizer/tokenizer.model"))));
   }
 

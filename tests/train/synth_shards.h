@@ -12,12 +12,6 @@
 
 namespace motif::test {
 
-inline std::string repo_root() {
-  // tests/fixtures/hf-tiny -> repository root
-  namespace fs = std::filesystem;
-  return fs::path(fixture("hf-tiny")).parent_path().parent_path().parent_path().string();
-}
-
 struct SynthShards {
   static const std::string& path() {
     static const std::string shards = build();

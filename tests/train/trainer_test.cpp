@@ -31,15 +31,7 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 using Shards = test::SynthShards;
-using test::repo_root;
 
 struct TrainerTest : ::testing::Test {
   std::string dir = test::temp_dir("trainer");
@@ -50,7 +42,7 @@ struct TrainerTest : ::testing::Test {
   static std::string train_command(const std::string& run, const std::string& extra) {
     return fmt::format("{} train --config {}/configs/tiny.yaml --set tokenizer={} --set data.shards={} "
                        "--set train.threads=1 --set eval.max_items=16 --out {} {}",
-                       test::motif_binary(), repo_root(), test::fixture("hf-tiny/tokenizer/tokenizer.model"),
+                       test::motif_binary(), test::repo_root(), test::fixture("hf-tiny/tokenizer/tokenizer.model"),
                        Shards::path(), run, extra);
   }
 
@@ -90,7 +82,7 @@ TEST_F(TrainerTest, LossFalls) {
             0)
       << log;
   const auto l = losses(run);
-  ASSERT_EQ(l.size(), 40u) << read_file(run + "/metrics.jsonl");
+  ASSERT_EQ(l.size(), 40u) << test::read_file(run + "/metrics.jsonl");
   const double first = mean(l, 0, 5), last = mean(l, l.size() - 10, l.size());
   EXPECT_LT(last, 0.5 * first) << "first 5 steps: " << first << ", last 10 steps: " << last;
   EXPECT_TRUE(fs::exists(run + "/adapter/adapter_model.safetensors"));
@@ -107,10 +99,10 @@ TEST_F(TrainerTest, SharedPrefixGroupModeLossFalls) {
             0)
       << log;
   const auto l = losses(run);
-  ASSERT_EQ(l.size(), 30u) << read_file(run + "/metrics.jsonl");
+  ASSERT_EQ(l.size(), 30u) << test::read_file(run + "/metrics.jsonl");
   const double first = mean(l, 0, 5), last = mean(l, l.size() - 10, l.size());
   EXPECT_LT(last, 0.5 * first) << "first 5 steps: " << first << ", last 10 steps: " << last;
-  EXPECT_THAT(read_file(run + "/config.yaml"), HasSubstr("batch_mode: groups"));
+  EXPECT_THAT(test::read_file(run + "/config.yaml"), HasSubstr("batch_mode: groups"));
   EXPECT_TRUE(fs::exists(run + "/adapter/adapter_model.safetensors"));
 }
 
@@ -148,8 +140,8 @@ TEST_F(TrainerTest, KilledRunResumesToIdenticalAdapter) {
   }
   ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
       << "run B was not killed mid-run (exited: " << exited << ")\n"
-      << read_file(b_log);
-  ASSERT_TRUE(fs::exists(marker)) << read_file(b_log);
+      << test::read_file(b_log);
+  ASSERT_TRUE(fs::exists(marker)) << test::read_file(b_log);
   ASSERT_FALSE(fs::exists(run_b + "/adapter")) << "run B finished before the kill";
   ASSERT_FALSE(fs::exists(run_b + "/checkpoints/step-0000016")) << "the kill landed too late";
 
@@ -157,7 +149,7 @@ TEST_F(TrainerTest, KilledRunResumesToIdenticalAdapter) {
   EXPECT_THAT(log, HasSubstr("resumed"));
   for (const auto* file : {"adapter/adapter_model.safetensors", "adapter/non_lora_trainables.safetensors",
                            "trainable.safetensors", "checkpoints/step-0000024/trainable.safetensors"}) {
-    const auto a = read_file(run_a + "/" + file), b = read_file(run_b + "/" + file);
+    const auto a = test::read_file(run_a + "/" + file), b = test::read_file(run_b + "/" + file);
     ASSERT_FALSE(a.empty()) << file;
     EXPECT_TRUE(a == b) << file << " differs between the uninterrupted and the resumed run";
   }
@@ -185,7 +177,7 @@ TEST_F(TrainerTest, KeepsLastNCheckpointsAndRefusesToOverwriteARun) {
   for (const auto* f : {"trainable.safetensors", "optimizer.pt", "state.json"}) {
     EXPECT_TRUE(fs::exists(run + "/checkpoints/step-0000012/" + f)) << f;
   }
-  const auto state = nlohmann::json::parse(read_file(run + "/checkpoints/step-0000012/state.json"));
+  const auto state = nlohmann::json::parse(test::read_file(run + "/checkpoints/step-0000012/state.json"));
   EXPECT_EQ(state.at("step").get<int64_t>(), 12);
 
   // The resolved config is in the run folder and reloads to what was run.
@@ -197,18 +189,18 @@ TEST_F(TrainerTest, KeepsLastNCheckpointsAndRefusesToOverwriteARun) {
   EXPECT_EQ(saved.data.shards, Shards::path());
   EXPECT_EQ(saved.output_dir, run);
   const auto expected = load_train_config(
-      repo_root() + "/configs/tiny.yaml",
+      test::repo_root() + "/configs/tiny.yaml",
       {"tokenizer=" + test::fixture("hf-tiny/tokenizer/tokenizer.model"), "data.shards=" + Shards::path(),
        "train.threads=1", "eval.max_items=16", "train.max_steps=12", "checkpoint.every_steps=4",
        "checkpoint.keep_last=2", "train.seed=5", "output.dir=" + run});
   EXPECT_EQ(to_yaml(saved), to_yaml(expected));
 
   // A second run into the same folder is refused, pointing at --resume; the run is untouched.
-  const auto before = read_file(run + "/adapter/adapter_model.safetensors");
+  const auto before = test::read_file(run + "/adapter/adapter_model.safetensors");
   EXPECT_NE(test::run_command(train_command(run, "--set train.max_steps=12"), &log), 0) << log;
   EXPECT_THAT(log, HasSubstr("already holds a run"));
   EXPECT_THAT(log, HasSubstr("--resume " + run));
-  EXPECT_TRUE(read_file(run + "/adapter/adapter_model.safetensors") == before);
+  EXPECT_TRUE(test::read_file(run + "/adapter/adapter_model.safetensors") == before);
   EXPECT_EQ(checkpoint_names(run), (std::vector<std::string>{"step-0000008", "step-0000012"}));
 }
 
