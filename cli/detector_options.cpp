@@ -17,19 +17,12 @@ std::shared_ptr<DetectorOptions> add_detector_options(CLI::App* cmd) {
   return o;
 }
 
-namespace {
-
-// Scoring only: W ← W + s·B·A once, so each projection is one GEMM (fp32 weights only; merging
-// into bf16 weights would round the adapter's small update away).
-train::Session merged_for_inference(train::Session s) {
-  if (s.adapter && s.model->language_model->lm_head->weight.scalar_type() == at::kFloat) s.adapter->merge();
-  return s;
-}
-
-}  // namespace
-
 train::Session open_detector(const DetectorOptions& o) {
-  if (!o.run.empty()) return merged_for_inference(train::open_run(o.run, o.best));
+  if (!o.run.empty()) {
+    auto s = train::open_run(o.run, o.best);
+    train::prepare_for_scoring(s);
+    return s;
+  }
   if (o.model.empty()) throw ConfigError("give --run RUN, or --model M with --adapter A");
   train::TrainConfig c;
   c.source_file = "<command line>";
@@ -42,9 +35,8 @@ train::Session open_detector(const DetectorOptions& o) {
   c.lora.enabled = false;
   c.validate();
   auto s = train::open_session(c, o.adapter);
-  s.model->eval();
-  if (s.adapter) s.adapter->set_training(false);
-  return merged_for_inference(std::move(s));
+  train::prepare_for_scoring(s);
+  return s;
 }
 
 }  // namespace motif::cli

@@ -47,11 +47,8 @@ LayerKV LlamaAttentionImpl::keys_values(const at::Tensor& h, const at::Tensor& c
 at::Tensor LlamaAttentionImpl::forward(const at::Tensor& h, const at::Tensor& cos,
                                        const at::Tensor& sin, const at::Tensor& mask,
                                        const LayerContext& ctx, LayerKV* kv_out) {
-  const int64_t batch = h.size(0), seq_len = h.size(1);
-  // (B, T, H·d) -> (B, T, H, d) -> (B, H, T, d)
-  auto k = k_proj->forward(h).view({batch, seq_len, n_kv_heads, head_dim}).transpose(1, 2);
-  auto v = v_proj->forward(h).view({batch, seq_len, n_kv_heads, head_dim}).transpose(1, 2);
-  k = apply_rope(k, cos, sin);
+  const int64_t batch = h.size(0);
+  auto [k, v] = keys_values(h, cos, sin);  // (B, Hkv, T, d), every position
   if (kv_out != nullptr) *kv_out = {k, v};
   at::Tensor hq = h, cos_q = cos, sin_q = sin, m = mask;
   if (ctx.query_index.defined()) {  // answer-only: one query row per batch row
@@ -64,6 +61,7 @@ at::Tensor LlamaAttentionImpl::forward(const at::Tensor& h, const at::Tensor& co
     }
   }
   const int64_t q_len = hq.size(1);
+  // (B, Tq, H·d) -> (B, Tq, H, d) -> (B, H, Tq, d)
   auto q = q_proj->forward(hq).view({batch, q_len, n_heads, head_dim}).transpose(1, 2);
   // The 1/sqrt(d) of the scores, applied to the (T x d) queries instead of the (T x S) scores.
   q = apply_rope(q, cos_q, sin_q).mul_(1.0 / std::sqrt(static_cast<double>(head_dim)));

@@ -165,7 +165,6 @@ class VariantRunner {
  public:
   VariantRunner(const TrainConfig& config, const BenchOptions& opt, const std::string& mode, bool share)
       : config_(config), train_(mode == "train"), session_(open_session(config)) {
-    MOTIF_CHECK(mode == "train" || mode == "score", "bench --mode: expected train or score, got {}", mode);
     const auto& b = config.bench;
     group_ = opt.group >= 0 ? opt.group : b.group;
     select_trainable(session_);
@@ -177,12 +176,7 @@ class VariantRunner {
     if (train_) {
       model->train();
     } else {
-      model->eval();
-      if (session_.adapter) {
-        session_.adapter->set_training(false);
-        // As motif eval/score/rank do: the adapter merged into fp32 base weights.
-        if (model->language_model->lm_head->weight.scalar_type() == at::kFloat) session_.adapter->merge();
-      }
+      prepare_for_scoring(session_);  // as motif eval/score/rank: LoRA merged into fp32 weights
     }
     const auto policy = opt.shards.empty() ? data::FeatureCachePolicy{}
                                            : feature_cache_policy(model, data::FeatureCacheUse::kAuto);

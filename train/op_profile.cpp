@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <map>
-#include <unordered_map>
 
 #include "common/error.h"
 
@@ -47,7 +46,6 @@ void OpProfile::stop() {
       double child_us;
     };
     std::vector<Open> stack;
-    std::unordered_map<uint64_t, size_t> depth_of_handle;
     for (const auto& e : events) {
       if (e.kind() == legacy::EventKind::PushRange) {
         stack.push_back({&e, 0.0});
@@ -62,13 +60,13 @@ void OpProfile::stop() {
         const double elapsed = open.push->cpuElapsedUs(e);
         const double self_us = std::max(0.0, elapsed - open.child_us);
         const std::string name = open.push->name();
-        for (auto* op : {&by_name[name], &by_call[name + " " + shapes_text(open.push->shapes())]}) {
-          op->calls += 1;
-          op->self_us += self_us;
-          if (stack.empty()) op->total_us += elapsed;
+        const std::string call = name + " " + shapes_text(open.push->shapes());
+        for (const auto& [map, key] : {std::pair{&by_name, &name}, std::pair{&by_call, &call}}) {
+          auto& op = (*map)[*key];
+          op.name = *key;
+          op.calls += 1;
+          op.self_us += self_us;
         }
-        by_name[name].name = name;
-        by_call[name + " " + shapes_text(open.push->shapes())].name = name + " " + shapes_text(open.push->shapes());
         if (!stack.empty()) stack.back().child_us += elapsed;
       }
     }

@@ -13,7 +13,6 @@ struct OpTime {
   std::string name;      // ATen operator, e.g. aten::mm, or an autograd node, e.g. MmBackward0
   int64_t calls = 0;     // over the profiled steps
   double self_us = 0;    // time in the op itself, nested operators excluded
-  double total_us = 0;   // time including nested operators (outermost calls only)
 };
 
 class OpProfile {

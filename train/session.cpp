@@ -86,6 +86,16 @@ void select_trainable(Session& s) {
   }
 }
 
+void prepare_for_scoring(Session& s) {
+  s.model->eval();
+  if (!s.adapter) return;
+  s.adapter->set_training(false);
+  for (const auto& layer : s.adapter->layers()) {
+    if (layer.base->weight.scalar_type() != at::kFloat) return;
+  }
+  s.adapter->merge();
+}
+
 }  // namespace motif::train
 
 namespace motif::train {

@@ -34,6 +34,11 @@ Session open_session(const TrainConfig& config, const std::string& adapter_dir =
 // Marks what trains per config.trainable and the adapter; fills session.trainable.
 void select_trainable(Session& session);
 
+// For scoring only (motif eval/score/rank, bench score mode): eval mode, adapter dropout off, and
+// the adapter merged into the base weights (W ← W + s·B·A: one GEMM per projection) when they are
+// fp32 — merging into bf16 weights would round the adapter's small update away.
+void prepare_for_scoring(Session& session);
+
 }  // namespace motif::train
 
 namespace motif::train {
