@@ -71,7 +71,7 @@ Action register_cache_features(CLI::App& app) {
     }
     if (session) {
       if (a->threads <= 0 && session->config.train.threads > 0) {
-        configure_threads(static_cast<int>(session->config.train.threads));
+        configure_threads(static_cast<int>(session->config.train.threads), session->config.train.bf16);
       }
       model = session->model;
     }

@@ -1,30 +1,38 @@
 #include "common/runtime.h"
 
 #include <ATen/Parallel.h>
-#include <dlfcn.h>
 #include <unistd.h>
 
 #include <cstdlib>
 #include <string>
 #include <thread>
 
+#include "common/blas_threads.h"
+
 namespace motif {
 namespace {
 int g_threads = 1;
+int g_explicit_threads = 0;
+int g_aten_threads = 1;
 }
 
-void configure_threads(int threads) {
+void configure_threads(int threads, bool onednn_gemms) {
+  if (threads > 0) g_explicit_threads = threads;
+  if (threads <= 0) threads = g_explicit_threads;
   if (threads <= 0) {
     if (const char* env = std::getenv("MOTIF_THREADS")) threads = std::atoi(env);
   }
   if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  at::set_num_threads(threads);
   // LibTorch's GEMMs go to the system BLAS. OpenBLAS's pthread build ignores at::set_num_threads
-  // and would run its own pool beside ATen's OpenMP one (4 busy threads on 2 cores); set it too.
-  using SetThreads = void (*)(int);
-  if (auto set = reinterpret_cast<SetThreads>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(threads);
+  // and runs its own pool; its OpenMP build follows omp_set_num_threads (so it keeps ATen's count).
+  set_openblas_threads(threads);
+  const bool own_pool = openblas_threading() == OpenBlasThreading::pthreads;
+  g_aten_threads = own_pool && !onednn_gemms ? 1 : threads;
+  if (at::get_num_threads() != g_aten_threads) at::set_num_threads(g_aten_threads);
   g_threads = threads;
 }
+
+int aten_threads() { return g_aten_threads; }
 
 int configured_threads() { return g_threads; }
 

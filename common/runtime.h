@@ -4,8 +4,19 @@
 
 namespace motif {
 
-// threads <= 0 means "all cores" (std::thread::hardware_concurrency, or MOTIF_THREADS if set).
-void configure_threads(int threads);
+// threads <= 0 means the count an earlier call was given explicitly (main's --threads), else "all
+// cores" (std::thread::hardware_concurrency, or MOTIF_THREADS if set).
+//
+// OpenBLAS gets every thread. With OpenBLAS's pthread build beside ATen's OpenMP pool, ATen's own
+// ops (element-wise, softmax, reductions) run on one thread when the GEMMs are fp32: OpenBLAS's
+// workers spin (sched_yield) for a while after each GEMM, and an OpenMP team of all cores then
+// waits on a descheduled thread. Measured with steps interleaved in one process
+// (`motif bench --config configs/bench/medium-336.yaml --mode train,score`): scoring +4..13%,
+// training +0..8%. bf16 GEMMs go through oneDNN on ATen's pool, so `onednn_gemms` keeps it whole.
+void configure_threads(int threads, bool onednn_gemms = false);
+
+// ATen's intra-op threads after configure_threads (1 or the configured count).
+int aten_threads();
 
 int configured_threads();
 

@@ -5,8 +5,48 @@
 #include <torch/torch.h>
 
 #include "common/error.h"
+#include "common/blas_threads.h"
 
 namespace motif::lora {
+namespace {
+
+using torch::autograd::AutogradContext;
+using torch::autograd::variable_list;
+
+// y [N, out] += s · (x [N, in] · Aᵀ) · Bᵀ in place, every GEMM (all skinny: one side is r) on one
+// BLAS thread. Backward is autograd's own mm/addmm backward for these layouts (torch 1.13
+// mm_mat1_backward / mm_mat2_backward: A and B enter transposed, so their gradients are computed
+// as gradᵀ·input), so the numbers are those of the plain ATen graph.
+struct LoraAddFunction : public torch::autograd::Function<LoraAddFunction> {
+  static at::Tensor forward(AutogradContext* ctx, at::Tensor y, const at::Tensor& x, const at::Tensor& a,
+                            const at::Tensor& b, double scaling) {
+    SmallGemmScope small;
+    auto xa = at::mm(x, a.t());                          // [N, r]
+    y.addmm_(xa, b.t(), /*beta=*/1.0, /*alpha=*/scaling);  // [N, r]·[r, out]
+    ctx->mark_dirty({y});
+    ctx->save_for_backward({x, a, b, xa});
+    ctx->saved_data["scaling"] = scaling;
+    return y;
+  }
+
+  static variable_list backward(AutogradContext* ctx, variable_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const auto &x = saved[0], &a = saved[1], &b = saved[2], &xa = saved[3];
+    const double scaling = ctx->saved_data["scaling"].toDouble();
+    const auto& dy = grads[0];                           // [N, out]
+    SmallGemmScope small;
+    at::Tensor dx, da, db;
+    if (ctx->needs_input_grad(3)) db = dy.t().mm(xa) * scaling;        // [out, r]
+    if (ctx->needs_input_grad(1) || ctx->needs_input_grad(2)) {
+      const auto dxa = dy.mm(b) * scaling;                             // [N, r]
+      if (ctx->needs_input_grad(2)) da = dxa.t().mm(x);                // [r, in]
+      if (ctx->needs_input_grad(1)) dx = dxa.mm(a);                    // [N, in]
+    }
+    return {dy, dx, da, db, at::Tensor()};
+  }
+};
+
+}  // namespace
 
 LoraWeightImpl::LoraWeightImpl(int64_t rows, int64_t cols) {
   weight =
@@ -32,12 +72,23 @@ void LoraDelta::set_training(bool on) {
   b_->train(on);
 }
 
-at::Tensor LoraDelta::forward(const at::Tensor& x) {
+at::Tensor LoraDelta::branch_input(const at::Tensor& x) const {
   auto h = x.to(at::kFloat);
-  if (dropout_ > 0.0 && is_training())
-    h = at::dropout(h, dropout_, /*train=*/true);
-  auto y = at::linear(at::linear(h, a_->weight), b_->weight) * scaling_;  // [..., r] -> [..., out]
+  if (dropout_ > 0.0 && is_training()) h = at::dropout(h, dropout_, /*train=*/true);
+  return h;
+}
+
+at::Tensor LoraDelta::forward(const at::Tensor& x) {
+  auto y = at::linear(at::linear(branch_input(x), a_->weight), b_->weight) * scaling_;  // [..., r] -> [..., out]
   return y.to(x.scalar_type());
+}
+
+void LoraDelta::add_to(at::Tensor& y, const at::Tensor& x) {
+  if (y.scalar_type() != at::kFloat || x.scalar_type() != at::kFloat) {
+    y.add_(forward(x));
+    return;
+  }
+  y = LoraAddFunction::apply(y, branch_input(x), a_->weight, b_->weight, scaling_);
 }
 
 at::Tensor LoraDelta::delta_weight() const {

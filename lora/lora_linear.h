@@ -29,6 +29,10 @@ class LoraDelta : public model::LinearDelta {
   LoraDelta(model::LinearImpl& base, int64_t r, double scaling, double dropout, uint64_t seed);
 
   at::Tensor forward(const at::Tensor& x) override;  // x [..., in] -> [..., out] in x's dtype
+  // y += scaling · (dropout(x)·Aᵀ)·Bᵀ, the second product accumulated into y (beta 1, alpha
+  // scaling): no [N, out] temporaries for the product, the scaling and the sum; all GEMMs on one
+  // BLAS thread (common/blas_threads.h). fp32 only; other dtypes add forward(x).
+  void add_to(at::Tensor& y, const at::Tensor& x) override;
   // scaling · B·A [out, in] in fp32 (what merge adds to W).
   at::Tensor delta_weight() const;
 
@@ -45,6 +49,7 @@ class LoraDelta : public model::LinearDelta {
   bool is_training() const { return a_->is_training(); }
 
  private:
+  at::Tensor branch_input(const at::Tensor& x) const;  // fp32 x, dropped out in training
   std::shared_ptr<LoraWeightImpl> a_, b_;
   double scaling_;
   double dropout_;

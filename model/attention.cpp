@@ -3,9 +3,40 @@
 #include <torch/torch.h>
 
 #include "common/error.h"
+#include "common/blas_threads.h"
 
 namespace motif::model {
 namespace {
+
+using torch::autograd::AutogradContext;
+using torch::autograd::variable_list;
+
+// bmm for many small matrices (a group's per-prompt blocks, 90x64x90 at MotIF's shapes), forward
+// and backward on one BLAS thread. Backward is autograd's bmm backward.
+struct SmallBmmFunction : public torch::autograd::Function<SmallBmmFunction> {
+  static at::Tensor forward(AutogradContext* ctx, const at::Tensor& a, const at::Tensor& b) {
+    SmallGemmScope small;
+    ctx->save_for_backward({a, b});
+    return at::bmm(a, b);  // (N, M, K)·(N, K, L) -> (N, M, L)
+  }
+  static variable_list backward(AutogradContext* ctx, variable_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const auto& g = grads[0];
+    SmallGemmScope small;
+    at::Tensor da, db;
+    if (ctx->needs_input_grad(0)) da = g.bmm(saved[1].transpose(1, 2));
+    if (ctx->needs_input_grad(1)) db = saved[0].transpose(1, 2).bmm(g);
+    return {da, db};
+  }
+};
+
+// (..., M, K)·(..., K, L) over the leading dims, through SmallBmmFunction.
+at::Tensor small_matmul(const at::Tensor& a, const at::Tensor& b) {
+  const int64_t m = a.size(-2), k = a.size(-1), l = b.size(-1);
+  auto shape = a.sizes().vec();
+  shape.back() = l;
+  return SmallBmmFunction::apply(a.reshape({-1, m, k}), b.reshape({-1, k, l})).view(shape);
+}
 
 // [B, Hkv, S, d] -> [B, H, S, d], each kv head repeated H/Hkv times in place (repeat_kv).
 at::Tensor repeat_kv(const at::Tensor& x, int64_t heads) {
@@ -49,7 +80,7 @@ at::Tensor grouped_prefix_attention(const at::Tensor& q, const at::Tensor& own_k
     if (rep == 1) return g;
     return g.unsqueeze(2).expand({groups, kv_heads, rep, per_group, s, d}).reshape({groups, heads, per_group, s, d});
   };
-  auto scores_own = at::matmul(qg, by_group(own_k).transpose(3, 4));          // (G, H, K, T, S)
+  auto scores_own = small_matmul(qg, by_group(own_k).transpose(3, 4));        // (G, H, K, T, S)
   scores_own.add_(own_mask.to(scores_own.scalar_type()).view({groups, per_group, 1, t, s}).transpose(1, 2));
   auto scores = at::cat({scores_prefix, scores_own}, -1);                     // (G, H, K, T, P+S)
   auto probs = at::softmax(scores, -1, at::kFloat).to(q.scalar_type());
@@ -58,7 +89,7 @@ at::Tensor grouped_prefix_attention(const at::Tensor& q, const at::Tensor& own_k
   const auto parts = at::split_with_sizes(probs, {p, s}, -1);
   auto out = at::matmul(parts[0].view({groups, kv_heads, rep * per_group * t, p}), prefix_v)
                  .view({groups, heads, per_group, t, d});
-  out = out + at::matmul(parts[1], by_group(own_v));                          // (G, H, K, T, d)
+  out = out + small_matmul(parts[1], by_group(own_v));                        // (G, H, K, T, d)
   return out.permute({0, 2, 3, 1, 4}).reshape({rows, t, heads * d});          // (G, K, T, H, d): rows in order
 }
 

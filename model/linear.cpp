@@ -16,9 +16,12 @@ at::Tensor LinearImpl::forward(const at::Tensor& x) {
   // Frozen weights may be stored in bf16 while activations are fp32 (or the reverse under
   // autocast): compute in the weight's dtype, return in the input's.
   const auto in_dtype = x.scalar_type();
-  auto y = at::linear(x.to(weight.scalar_type()), weight, bias).to(in_dtype);
-  if (delta_) y = y + delta_->forward(x);
-  return y;
+  const auto rows = x.reshape({-1, in_features});                                    // [N, in]
+  auto y = at::linear(rows.to(weight.scalar_type()), weight, bias).to(in_dtype);      // [N, out]
+  if (delta_) delta_->add_to(y, rows);
+  auto shape = x.sizes().vec();
+  shape.back() = out_features;
+  return y.view(shape);                                                               // [..., out]
 }
 
 void LinearImpl::pretty_print(std::ostream& stream) const {

@@ -15,6 +15,8 @@ class LinearDelta {
  public:
   virtual ~LinearDelta() = default;
   virtual at::Tensor forward(const at::Tensor& x) = 0;
+  // y [N, out] += delta(x [N, in]), in place; y is the base output (nothing saved it for backward).
+  virtual void add_to(at::Tensor& y, const at::Tensor& x) { y.add_(forward(x)); }
 };
 
 class LinearImpl : public torch::nn::Module {

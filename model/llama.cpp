@@ -39,9 +39,9 @@ LlamaAttentionImpl::LlamaAttentionImpl(const LlamaConfig& c, const at::TensorOpt
 
 LayerKV LlamaAttentionImpl::keys_values(const at::Tensor& h, const at::Tensor& cos, const at::Tensor& sin) {
   const int64_t batch = h.size(0), seq_len = h.size(1);
-  auto k = k_proj->forward(h).view({batch, seq_len, n_kv_heads, head_dim}).transpose(1, 2);
+  auto k = rope_rows(k_proj->forward(h).view({batch, seq_len, n_kv_heads, head_dim}), cos, sin, 1.0).transpose(1, 2);
   auto v = v_proj->forward(h).view({batch, seq_len, n_kv_heads, head_dim}).transpose(1, 2);
-  return {apply_rope(k, cos, sin), v};
+  return {k, v};
 }
 
 at::Tensor LlamaAttentionImpl::forward(const at::Tensor& h, const at::Tensor& cos,
@@ -62,9 +62,9 @@ at::Tensor LlamaAttentionImpl::forward(const at::Tensor& h, const at::Tensor& co
   }
   const int64_t q_len = hq.size(1);
   // (B, Tq, H·d) -> (B, Tq, H, d) -> (B, H, Tq, d)
-  auto q = q_proj->forward(hq).view({batch, q_len, n_heads, head_dim}).transpose(1, 2);
   // The 1/sqrt(d) of the scores, applied to the (T x d) queries instead of the (T x S) scores.
-  q = apply_rope(q, cos_q, sin_q).mul_(1.0 / std::sqrt(static_cast<double>(head_dim)));
+  const double scale = 1.0 / std::sqrt(static_cast<double>(head_dim));
+  auto q = rope_rows(q_proj->forward(hq).view({batch, q_len, n_heads, head_dim}), cos_q, sin_q, scale).transpose(1, 2);
   at::Tensor out;  // (B, Tq, H·d)
   if (ctx.grouped) {
     MOTIF_CHECK(ctx.prefix != nullptr, "grouped attention needs a prefix");

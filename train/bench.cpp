@@ -183,6 +183,7 @@ class VariantRunner {
     maker_ = std::make_unique<InputMaker>(mc, b, group_, share, opt.shards, policy);
     auto& r = result_;
     r.threads = configured_threads();
+    r.aten_threads = aten_threads();
     r.mode = mode;
     r.layout = group_ == 0 ? "plain" : (share ? "shared-prefix" : "unshared groups");
     r.precision = config.train.bf16 ? "bf16" : "fp32";
@@ -323,7 +324,7 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
   const auto& b = config.bench;
   const int64_t steps = opt.steps > 0 ? opt.steps : b.steps;
   const auto modes = split_modes(opt.mode);
-  configure_threads(static_cast<int>(config.train.threads));
+  configure_threads(static_cast<int>(config.train.threads), config.train.bf16);
   log_info("bench: measuring the GEMM peak (fp32, bf16) on {} threads", configured_threads());
   const double fp32 = measure_gemm_gflops(at::kFloat, b.peak_seconds);
   const double bf16 = measure_gemm_gflops(at::kBFloat16, b.peak_seconds);
@@ -372,7 +373,7 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
     r.peak_fraction = r.achieved_gflops / (config.train.bf16 ? bf16 : fp32);
     r.peak_rss_mb = peak_rss_mb();
     r.bf16_deviation = deviation;
-    if (opt.profile && v == 0) r.op_table = profile.table(steps) + "\nBy input shapes:\n" + profile.shapes_table(steps);
+    if (opt.profile && v == 0) r.op_table = profile.table(steps) + "\nBy input shapes:\n" + profile.shapes_table(steps, 60);
     out.push_back(std::move(r));
   }
   return out;
@@ -386,8 +387,8 @@ std::string bench_report(const BenchResult& r) {
       : r.layout == "shared-prefix"
           ? fmt::format("shared-prefix ({} image(s) x {} prompts)", r.images_per_step, r.prompts_per_step / std::max<int64_t>(1, r.images_per_step))
           : fmt::format("unshared groups ({} prompts as full sequences, {} images)", r.prompts_per_step, r.images_per_step);
-  line(fmt::format("motif bench: mode {} | {} | {} | {} threads | {} steps | vision: {}", r.mode, layout, r.precision,
-                   r.threads, r.steps, r.cached_features ? "cached features (tower skipped)" : "tower on pixels"));
+  line(fmt::format("motif bench: mode {} | {} | {} | {} threads (ATen ops {}) | {} steps | vision: {}", r.mode, layout,
+                   r.precision, r.threads, r.aten_threads, r.steps, r.cached_features ? "cached features (tower skipped)" : "tower on pixels"));
   line(fmt::format("GEMM peak (measured in this run): fp32 {:.1f} GFLOP/s | bf16 {:.1f} GFLOP/s",
                    r.gemm_fp32_gflops, r.gemm_bf16_gflops));
   line("");

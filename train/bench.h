@@ -47,7 +47,8 @@ struct Bf16Deviation {
 
 struct BenchResult {
   std::string mode, layout, precision;  // layout: plain | shared-prefix | unshared groups
-  int threads = 1;
+  int threads = 1;       // OpenBLAS (and oneDNN) threads
+  int aten_threads = 1;  // ATen's own ops (common/runtime.h: configure_threads)
   double gemm_fp32_gflops = 0, gemm_bf16_gflops = 0;
   int64_t steps = 0, prompts_per_step = 0, tokens_per_step = 0, images_per_step = 0;
   StepShape shape;

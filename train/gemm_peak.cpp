@@ -5,11 +5,16 @@
 #include <algorithm>
 #include <chrono>
 
+#include "common/runtime.h"
+
 namespace motif::train {
 
 double measure_gemm_gflops(c10::ScalarType dtype, double seconds_per_size) {
   using Clock = std::chrono::steady_clock;
   at::NoGradGuard no_grad;
+  // bf16 GEMMs run on oneDNN in ATen's pool: measure them with every thread, as a bf16 run has.
+  const int aten = at::get_num_threads();
+  if (dtype != at::kFloat) at::set_num_threads(configured_threads());
   double best = 0.0;
   for (const int64_t n : {1024, 2048}) {
     auto a = at::randn({n, n}).to(dtype), b = at::randn({n, n}).to(dtype);
@@ -24,6 +29,7 @@ double measure_gemm_gflops(c10::ScalarType dtype, double seconds_per_size) {
       best = std::max(best, flops / s / 1e9);
     }
   }
+  if (at::get_num_threads() != aten) at::set_num_threads(aten);
   return best;
 }
 

@@ -108,7 +108,7 @@ Session open_run(const std::string& run_dir, bool best) {
     throw DataError(fmt::format("{}: no adapter (adapter_config.json) — has the run finished?", adapter_dir));
   }
   config.lora.enabled = has_adapter;
-  if (config.train.threads > 0) configure_threads(static_cast<int>(config.train.threads));
+  configure_threads(static_cast<int>(config.train.threads), config.train.bf16);
   Session s = open_session(config, has_adapter ? adapter_dir : "");
   // The best step's fully trained base tensors when it saved them (else the final ones).
   const auto best_trained = run_dir + "/best/trainable.safetensors";

@@ -45,7 +45,7 @@ class Trainer {
  public:
   Trainer(TrainConfig config, std::string run_dir)
       : session_(open_session(config)), run_dir_(std::move(run_dir)) {
-    configure_threads(static_cast<int>(session_.config.train.threads));
+    configure_threads(static_cast<int>(session_.config.train.threads), session_.config.train.bf16);
     at::manual_seed(session_.config.train.seed);
     select_trainable(session_);
     for (auto& [name, t] : session_.trainable) trainable_tensors_.push_back(t);

@@ -1,0 +1,55 @@
+#include "common/blas_threads.h"
+
+#include <dlfcn.h>
+
+namespace motif {
+namespace {
+
+struct OpenBlas {
+  void (*set_threads)(int) = nullptr;
+  int (*get_threads)() = nullptr;
+  int (*get_parallel)() = nullptr;  // 0 sequential, 1 pthreads, 2 OpenMP
+};
+
+const OpenBlas& openblas() {
+  static const OpenBlas lib = [] {
+    OpenBlas l;
+    l.set_threads = reinterpret_cast<void (*)(int)>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+    l.get_threads = reinterpret_cast<int (*)()>(::dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+    l.get_parallel = reinterpret_cast<int (*)()>(::dlsym(RTLD_DEFAULT, "openblas_get_parallel"));
+    if (l.set_threads == nullptr || l.get_threads == nullptr) l = {};
+    return l;
+  }();
+  return lib;
+}
+
+}  // namespace
+
+OpenBlasThreading openblas_threading() {
+  const auto& lib = openblas();
+  if (lib.set_threads == nullptr) return OpenBlasThreading::absent;
+  switch (lib.get_parallel != nullptr ? lib.get_parallel() : 1) {
+    case 0: return OpenBlasThreading::sequential;
+    case 2: return OpenBlasThreading::openmp;
+    default: return OpenBlasThreading::pthreads;
+  }
+}
+
+void set_openblas_threads(int threads) {
+  if (openblas().set_threads != nullptr) openblas().set_threads(threads);
+}
+
+BlasThreads::BlasThreads(int threads) {
+  const auto& lib = openblas();
+  if (lib.set_threads == nullptr) return;
+  const int current = lib.get_threads();
+  if (current == threads) return;
+  lib.set_threads(threads);
+  previous_ = current;
+}
+
+BlasThreads::~BlasThreads() {
+  if (previous_ > 0) openblas().set_threads(previous_);
+}
+
+}  // namespace motif

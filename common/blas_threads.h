@@ -1,0 +1,36 @@
+// OpenBLAS's own thread count, found at run time (dlsym) so another BLAS is simply left alone.
+//
+// OpenBLAS splits every GEMM above a small fixed size over all its threads, which on this machine
+// halves the speed of the skinny and small GEMMs MotIF is full of (LoRA's r=8 products, the
+// per-prompt 90x64x90 attention blocks): [990,512]x[512,8] runs at 28 GFLOP/s on two threads and
+// 56 on one, [90,64]x[64,90] at 45 and 75, while the big linears need both (170 vs 95).
+#pragma once
+
+namespace motif {
+
+enum class OpenBlasThreading { absent, sequential, pthreads, openmp };
+
+// Which OpenBLAS is loaded (openblas_get_parallel), `absent` for another BLAS.
+OpenBlasThreading openblas_threading();
+
+// Sets OpenBLAS's thread count (no-op without OpenBLAS).
+void set_openblas_threads(int threads);
+
+// OpenBLAS's thread count for a scope, restored after.
+class BlasThreads {
+ public:
+  explicit BlasThreads(int threads);  // no-op without OpenBLAS or when already at `threads`
+  ~BlasThreads();
+  BlasThreads(const BlasThreads&) = delete;
+  BlasThreads& operator=(const BlasThreads&) = delete;
+
+ private:
+  int previous_ = 0;  // 0: nothing to restore
+};
+
+// The scope for GEMMs too small to gain from a second thread.
+struct SmallGemmScope : BlasThreads {
+  SmallGemmScope() : BlasThreads(1) {}
+};
+
+}  // namespace motif

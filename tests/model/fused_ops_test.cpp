@@ -1,0 +1,75 @@
+// The fused kernels against the reference ATen formulas they replace, bit for bit (forward and
+// backward): rope_rows vs apply_rope(...)·scale; LoRA's in-place add vs base + scaling·B(A(x)).
+#include <gmock/gmock.h>
+#include <torch/torch.h>
+
+#include "model/linear.h"
+#include "model/rotary.h"
+#include "lora/lora_linear.h"
+
+namespace motif::model {
+namespace {
+
+struct RopeCase {
+  int64_t batch, seq_len, heads, head_dim;
+  double scale;
+};
+
+class RopeRows : public ::testing::TestWithParam<RopeCase> {};
+
+TEST_P(RopeRows, EqualsTheReferenceFormulaBitForBit) {
+  const auto p = GetParam();
+  at::manual_seed(11);
+  auto positions = at::arange(p.seq_len, at::kLong).add(3).unsqueeze(0).expand({p.batch, p.seq_len}).contiguous();
+  if (p.seq_len > 1) positions[0][0] = 0;  // position 0 (cos 1, sin 0) among the rows
+  auto [cos, sin] = rope_cos_sin(positions, p.head_dim, 10000.0);
+  // The projection's layout [B, T, H, d], as a view of a wider buffer (not contiguous).
+  auto base = at::randn({p.batch, p.seq_len, p.heads, p.head_dim + 4});
+  auto x_ref = base.narrow(3, 0, p.head_dim).clone().requires_grad_(true);
+  auto x_fused = x_ref.detach().clone().requires_grad_(true);
+  auto ref = apply_rope(x_ref.transpose(1, 2), cos, sin).mul(p.scale).transpose(1, 2);
+  auto fused = rope_rows(x_fused, cos, sin, p.scale);
+  ASSERT_EQ(fused.sizes(), ref.sizes());
+  EXPECT_TRUE(torch::equal(fused, ref.contiguous()));
+  // Upstream gradient arriving transposed, as the attention's (B, H, T, d) view hands it back.
+  auto g = at::randn({p.batch, p.heads, p.seq_len, p.head_dim}).transpose(1, 2);
+  ref.backward(g);
+  fused.backward(g);
+  EXPECT_TRUE(torch::equal(x_fused.grad(), x_ref.grad()));
+  // A mistake in either half of rotate_half would show: the rotation is not the identity.
+  EXPECT_FALSE(torch::equal(fused, x_fused.detach() * p.scale));
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, RopeRows,
+                         ::testing::Values(RopeCase{2, 7, 4, 16, 0.25}, RopeCase{1, 90, 8, 64, 0.125},
+                                           RopeCase{3, 5, 2, 8, 1.0}, RopeCase{1, 1, 4, 64, 1.0 / std::sqrt(48.0)}));
+
+TEST(LoraAdd, EqualsBasePlusScaledBranchBitForBit) {
+  at::manual_seed(5);
+  Linear lin(48, 40, false, at::TensorOptions().dtype(at::kFloat));
+  {
+    at::NoGradGuard no_grad;
+    lin->weight.normal_();
+  }
+  lin->weight.requires_grad_(false);
+  auto delta = std::make_shared<lora::LoraDelta>(*lin, 8, 2.0, 0.0, 3);
+  {
+    at::NoGradGuard no_grad;
+    delta->lora_B().normal_(0.0, 0.1);
+  }
+  lin->set_delta(delta);
+  auto x = at::randn({3, 33, 48}).requires_grad_(true);
+  auto x_ref = x.detach().clone().requires_grad_(true);
+  auto fused = lin->forward(x);
+  auto ref = at::linear(x_ref, lin->weight) + delta->forward(x_ref);
+  EXPECT_TRUE(torch::equal(fused, ref));
+  auto g = at::randn(ref.sizes());
+  auto grads_fused = torch::autograd::grad({fused}, {x, delta->lora_A(), delta->lora_B()}, {g});
+  auto grads_ref = torch::autograd::grad({ref}, {x_ref, delta->lora_A(), delta->lora_B()}, {g});
+  for (size_t i = 0; i < grads_ref.size(); ++i) {
+    EXPECT_TRUE(torch::equal(grads_fused[i], grads_ref[i])) << "gradient " << i;
+  }
+}
+
+}  // namespace
+}  // namespace motif::model
