@@ -1,4 +1,5 @@
-// motif bench --config FILE [--mode train|score|train,score] [--with-unshared] [--group K] [--no-share] [--steps N] [--shards DIR] [--profile]
+// motif bench --config FILE [--mode train|score|train,score] [--with-unshared] [--with-reference-kernels] [--group K]
+//             [--no-share] [--steps N] [--shards DIR] [--profile]
 //             [--set k=v ...]
 // Times training or scoring steps at a bench config's shapes against this run's GEMM peak.
 #include <cstdio>
@@ -30,6 +31,8 @@ Action register_bench(CLI::App& app) {
   cmd->add_option("--steps", a->options.steps, "measured steps (default bench.steps)");
   cmd->add_option("--shards", a->options.shards, "take images from these shards through the prefetching reader");
   cmd->add_flag("--profile", a->options.profile, "rank the measured steps' operators by self time");
+  cmd->add_flag("--with-reference-kernels", a->options.with_reference_kernels,
+                "also run every variant on the plain ATen kernels, interleaved (the fused kernels' gain)");
   cmd->add_option("--set", a->sets, "override a key: --set train.bf16=true (repeatable)");
   return [a] {
     const auto config = train::load_train_config(a->config, a->sets);

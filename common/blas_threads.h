@@ -28,7 +28,7 @@ class BlasThreads {
   int previous_ = 0;  // 0: nothing to restore
 };
 
-// The scope for GEMMs too small to gain from a second thread.
+// The scope for GEMMs too small to gain from a second thread (not with the reference kernels).
 struct SmallGemmScope : BlasThreads {
   SmallGemmScope() : BlasThreads(1) {}
 };

@@ -5,6 +5,7 @@
 #include <torch/torch.h>
 
 #include "common/error.h"
+#include "common/kernels.h"
 #include "common/blas_threads.h"
 
 namespace motif::lora {
@@ -84,7 +85,7 @@ at::Tensor LoraDelta::forward(const at::Tensor& x) {
 }
 
 void LoraDelta::add_to(at::Tensor& y, const at::Tensor& x) {
-  if (y.scalar_type() != at::kFloat || x.scalar_type() != at::kFloat) {
+  if (y.scalar_type() != at::kFloat || x.scalar_type() != at::kFloat || !fused_kernels()) {
     y.add_(forward(x));
     return;
   }

@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include "common/error.h"
+#include "common/kernels.h"
 #include "common/blas_threads.h"
 
 namespace motif::model {
@@ -38,6 +39,133 @@ at::Tensor small_matmul(const at::Tensor& a, const at::Tensor& b) {
   return SmallBmmFunction::apply(a.reshape({-1, m, k}), b.reshape({-1, k, l})).view(shape);
 }
 
+// Calls f(g, h, k, r) for every group g, head h and row k of the group (r = g·K + k).
+template <typename Dims, typename F>
+void for_each_block(const Dims& m, F&& f) {
+  for (int64_t g = 0; g < m.groups; ++g)
+    for (int64_t h = 0; h < m.heads; ++h)
+      for (int64_t k = 0; k < m.per_group; ++k) f(g, h, k, g * m.per_group + k);
+}
+// grouped_prefix_attention for fp32 as one autograd Function: the scores of both parts are written
+// by the GEMMs straight into one (G, H, K, T, P+S) buffer (no cat, no split), the softmax and its
+// backward run in place, and the outputs and gradients of the two parts accumulate in the GEMMs
+// (beta 1) instead of separate additions. The per-prompt blocks run on one BLAS thread.
+struct GroupedPrefixAttentionFunction : public torch::autograd::Function<GroupedPrefixAttentionFunction> {
+  struct Dims {
+    int64_t groups, per_group, heads, kv_heads, rep, t, d, p, s;
+  };
+  static Dims dims_of(const at::Tensor& q, const at::Tensor& own_k, const at::Tensor& prefix_k) {
+    const int64_t groups = prefix_k.size(0), heads = q.size(1), kv_heads = prefix_k.size(1);
+    return {groups, q.size(0) / groups, heads, kv_heads, heads / kv_heads, q.size(2), q.size(3), prefix_k.size(2),
+            own_k.size(2)};
+  }
+  // x (G, H, K, T, n) -> the rows of group g, kv head hk as a matrix (rep·K·T, n); `cols` narrows
+  // the last dim first (a view with row stride n: GEMMs read and write it in place).
+  static at::Tensor rows_of(const at::Tensor& x, const Dims& m, int64_t g, int64_t hk, int64_t from, int64_t cols) {
+    return x[g].narrow(0, hk * m.rep, m.rep).narrow(-1, from, cols).view({m.rep * m.per_group * m.t, cols});
+  }
+
+  static at::Tensor forward(AutogradContext* ctx, const at::Tensor& q, const at::Tensor& own_k, const at::Tensor& own_v,
+                            const at::Tensor& own_mask, const at::Tensor& prefix_k, const at::Tensor& prefix_v,
+                            const at::Tensor& prefix_bias) {
+    const auto m = dims_of(q, own_k, prefix_k);
+    const int64_t w = m.p + m.s;
+    // Queries by group and head: (G·K, H, T, d) -> (G, H, K, T, d).
+    auto qg = q.view({m.groups, m.per_group, m.heads, m.t, m.d}).permute({0, 2, 1, 3, 4}).contiguous();
+    auto probs = at::empty({m.groups, m.heads, m.per_group, m.t, w}, q.options());  // scores, then probabilities
+    for (int64_t g = 0; g < m.groups; ++g) {
+      for (int64_t hk = 0; hk < m.kv_heads; ++hk) {
+        auto out = rows_of(probs, m, g, hk, 0, m.p);
+        at::mm_out(out, rows_of(qg, m, g, hk, 0, m.d), prefix_k[g][hk].t());  // (rep·K·T, d)·(d, P)
+      }
+    }
+    {
+      SmallGemmScope small;
+      for_each_block(m, [&](int64_t g, int64_t h, int64_t k, int64_t r) {
+        auto out = probs[g][h][k].narrow(-1, m.p, m.s);
+        at::mm_out(out, qg[g][h][k], own_k[r][h / m.rep].t());  // (T, d)·(d, S)
+      });
+    }
+    probs.narrow(-1, m.p, m.s)
+        .add_(own_mask.to(q.scalar_type()).view({m.groups, m.per_group, 1, m.t, m.s}).transpose(1, 2));
+    if (prefix_bias.numel() > 0) {
+      probs.narrow(-1, 0, m.p).add_(prefix_bias.to(q.scalar_type()).view({m.groups, 1, 1, 1, m.p}));
+    }
+    at::_softmax_out(probs, probs, -1, false);
+    auto out = at::empty({m.groups, m.heads, m.per_group, m.t, m.d}, q.options());
+    for (int64_t g = 0; g < m.groups; ++g) {
+      for (int64_t hk = 0; hk < m.kv_heads; ++hk) {
+        auto o = rows_of(out, m, g, hk, 0, m.d);
+        at::mm_out(o, rows_of(probs, m, g, hk, 0, m.p), prefix_v[g][hk]);  // (rep·K·T, P)·(P, d)
+      }
+    }
+    {
+      SmallGemmScope small;
+      for_each_block(m, [&](int64_t g, int64_t h, int64_t k, int64_t r) {
+        out[g][h][k].addmm_(probs[g][h][k].narrow(-1, m.p, m.s), own_v[r][h / m.rep]);  // += (T, S)·(S, d)
+      });
+    }
+    ctx->save_for_backward({qg, own_k, own_v, prefix_k, prefix_v, probs});
+    ctx->saved_data["groups"] = m.groups;
+    ctx->saved_data["per_group"] = m.per_group;
+    return out.permute({0, 2, 3, 1, 4}).reshape({m.groups * m.per_group, m.t, m.heads * m.d});  // rows in order
+  }
+
+  static variable_list backward(AutogradContext* ctx, variable_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const auto &qg = saved[0], &own_k = saved[1], &own_v = saved[2], &prefix_k = saved[3], &prefix_v = saved[4];
+    const auto& probs = saved[5];
+    const Dims m{ctx->saved_data["groups"].toInt(), ctx->saved_data["per_group"].toInt(), qg.size(1),
+                 prefix_k.size(1), qg.size(1) / prefix_k.size(1), qg.size(3), qg.size(4), prefix_k.size(2),
+                 own_k.size(2)};
+    // (G·K, T, H·d) -> (G, H, K, T, d)
+    const auto dout = grads[0].reshape({m.groups, m.per_group, m.t, m.heads, m.d}).permute({0, 3, 1, 2, 4}).contiguous();
+    // dP = dOut·Vᵀ, in the probabilities' layout; dV = Pᵀ·dOut.
+    auto dprobs = at::empty_like(probs);
+    auto dprefix_v = at::empty_like(prefix_v), dprefix_k = at::empty_like(prefix_k);
+    auto down_v = at::zeros_like(own_v), down_k = at::zeros_like(own_k);
+    for (int64_t g = 0; g < m.groups; ++g) {
+      for (int64_t hk = 0; hk < m.kv_heads; ++hk) {
+        const auto dout_rows = rows_of(dout, m, g, hk, 0, m.d);
+        auto dp = rows_of(dprobs, m, g, hk, 0, m.p);
+        at::mm_out(dp, dout_rows, prefix_v[g][hk].t());                       // (rep·K·T, d)·(d, P)
+        auto dv = dprefix_v[g][hk];
+        at::mm_out(dv, rows_of(probs, m, g, hk, 0, m.p).t(), dout_rows);       // (P, rep·K·T)·(rep·K·T, d)
+      }
+    }
+    {
+      SmallGemmScope small;
+      for_each_block(m, [&](int64_t g, int64_t h, int64_t k, int64_t r) {
+        auto dp = dprobs[g][h][k].narrow(-1, m.p, m.s);
+        at::mm_out(dp, dout[g][h][k], own_v[r][h / m.rep].t());                // (T, d)·(d, S)
+        down_v[r][h / m.rep].addmm_(probs[g][h][k].narrow(-1, m.p, m.s).t(), dout[g][h][k]);  // += (S, T)·(T, d)
+      });
+    }
+    at::_softmax_backward_data_out(dprobs, dprobs, probs, -1, at::kFloat);     // dS, in place
+    auto dqg = at::empty_like(qg);
+    for (int64_t g = 0; g < m.groups; ++g) {
+      for (int64_t hk = 0; hk < m.kv_heads; ++hk) {
+        const auto ds = rows_of(dprobs, m, g, hk, 0, m.p);
+        auto dq = rows_of(dqg, m, g, hk, 0, m.d);
+        at::mm_out(dq, ds, prefix_k[g][hk]);                                    // (rep·K·T, P)·(P, d)
+        auto dk = dprefix_k[g][hk];
+        at::mm_out(dk, ds.t(), rows_of(qg, m, g, hk, 0, m.d));                  // (P, rep·K·T)·(rep·K·T, d)
+      }
+    }
+    {
+      SmallGemmScope small;
+      for_each_block(m, [&](int64_t g, int64_t h, int64_t k, int64_t r) {
+        const auto ds = dprobs[g][h][k].narrow(-1, m.p, m.s);
+        dqg[g][h][k].addmm_(ds, own_k[r][h / m.rep]);                           // += (T, S)·(S, d)
+        down_k[r][h / m.rep].addmm_(ds.t(), qg[g][h][k]);                       // += (S, T)·(T, d)
+      });
+    }
+    // (G, H, K, T, d) -> (G·K, H, T, d)
+    auto dq = dqg.permute({0, 2, 1, 3, 4}).reshape({m.groups * m.per_group, m.heads, m.t, m.d});
+    return {dq, down_k, down_v, at::Tensor(), dprefix_k, dprefix_v, at::Tensor()};
+  }
+};
+
 // [B, Hkv, S, d] -> [B, H, S, d], each kv head repeated H/Hkv times in place (repeat_kv).
 at::Tensor repeat_kv(const at::Tensor& x, int64_t heads) {
   const int64_t kv_heads = x.size(1);
@@ -65,6 +193,13 @@ at::Tensor grouped_prefix_attention(const at::Tensor& q, const at::Tensor& own_k
   MOTIF_CHECK(groups > 0 && rows % groups == 0, "grouped attention: {} rows do not split into {} groups", rows, groups);
   MOTIF_CHECK(heads % kv_heads == 0, "attention: {} query heads are not a multiple of {} kv heads", heads, kv_heads);
   const int64_t per_group = rows / groups, rep = heads / kv_heads;
+  if (q.scalar_type() == at::kFloat && own_k.scalar_type() == at::kFloat && prefix_k.scalar_type() == at::kFloat &&
+      fused_kernels()) {
+    // Autograd functions take defined tensors only: no bias is an empty one.
+    const auto bias = prefix_bias.defined() ? prefix_bias : at::empty({0}, q.options());
+    return GroupedPrefixAttentionFunction::apply(q, own_k, own_v, own_mask, prefix_k, prefix_v, bias);
+  }
+  // Other dtypes: the same computation in ATen ops (scores in the activation dtype, softmax in fp32).
   // Queries by group and head: (G·K, H, T, d) -> (G, H, K, T, d); one copy, as matmul would make.
   auto qg = q.view({groups, per_group, heads, t, d}).permute({0, 2, 1, 3, 4}).contiguous();
   // Prefix part: per group and kv head one GEMM over all rep·K·T query rows.

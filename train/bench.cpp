@@ -8,6 +8,7 @@
 
 #include "common/error.h"
 #include "common/log.h"
+#include "common/kernels.h"
 #include "common/runtime.h"
 #include "data/image_preprocess.h"
 #include "data/pair_stream.h"
@@ -163,8 +164,9 @@ struct StepProbe {
 // with the others so that every variant sees the same machine.
 class VariantRunner {
  public:
-  VariantRunner(const TrainConfig& config, const BenchOptions& opt, const std::string& mode, bool share)
-      : config_(config), train_(mode == "train"), session_(open_session(config)) {
+  VariantRunner(const TrainConfig& config, const BenchOptions& opt, const std::string& mode, bool share,
+                Kernels kernels = Kernels::fused)
+      : config_(config), train_(mode == "train"), kernels_(kernels), session_(open_session(config)) {
     const auto& b = config.bench;
     group_ = opt.group >= 0 ? opt.group : b.group;
     select_trainable(session_);
@@ -186,6 +188,7 @@ class VariantRunner {
     r.aten_threads = aten_threads();
     r.mode = mode;
     r.layout = group_ == 0 ? "plain" : (share ? "shared-prefix" : "unshared groups");
+    r.kernels = kernels == Kernels::fused ? "fused" : "reference";
     r.precision = config.train.bf16 ? "bf16" : "fp32";
     r.images_per_step = maker_->images();
     r.prompts_per_step = maker_->rows();
@@ -208,6 +211,7 @@ class VariantRunner {
   }
 
   PhaseSeconds step(StepProbe* probe = nullptr) {
+    set_kernels(kernels_);
     auto& model = session_.model;
     const auto& sh = result_.shape;
     PhaseSeconds p;
@@ -269,6 +273,7 @@ class VariantRunner {
  private:
   const TrainConfig& config_;
   bool train_;
+  Kernels kernels_;
   int64_t group_ = 0;
   Session session_;
   std::vector<at::Tensor> params_;
@@ -339,6 +344,14 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
     runners.push_back(std::make_unique<VariantRunner>(config, opt, mode, opt.share));
     if (opt.with_unshared && opt.share) runners.push_back(std::make_unique<VariantRunner>(config, opt, mode, false));
   }
+  if (opt.with_reference_kernels) {
+    const size_t fused = runners.size();
+    for (size_t v = 0; v < fused; ++v) {
+      const auto& r = runners[v]->result();
+      const bool share = r.layout != "unshared groups";
+      runners.push_back(std::make_unique<VariantRunner>(config, opt, r.mode, share, Kernels::reference));
+    }
+  }
   std::vector<PhaseSeconds> totals(runners.size());
   OpProfile profile;
   for (int64_t step = 0; step < b.warmup + steps; ++step) {
@@ -353,10 +366,12 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
       total.backward += p.backward, total.optimizer += p.optimizer;
       const int64_t done = step - b.warmup + 1;
       const auto& r = runners[v]->result();
-      log_info("bench step {}/{} ({} {}): {:.3f} s ({:.2f} samples/s so far)", done, steps, r.mode, r.layout,
+      log_info("bench step {}/{} ({} {}{}): {:.3f} s ({:.2f} samples/s so far)", done, steps, r.mode, r.layout,
+               r.kernels == "fused" ? "" : ", reference kernels",
                p.total(), static_cast<double>(done * r.prompts_per_step) / total.total());
     }
   }
+  set_kernels(Kernels::fused);
   std::vector<BenchResult> out;
   const double n = static_cast<double>(steps);
   for (size_t v = 0; v < runners.size(); ++v) {
@@ -387,8 +402,8 @@ std::string bench_report(const BenchResult& r) {
       : r.layout == "shared-prefix"
           ? fmt::format("shared-prefix ({} image(s) x {} prompts)", r.images_per_step, r.prompts_per_step / std::max<int64_t>(1, r.images_per_step))
           : fmt::format("unshared groups ({} prompts as full sequences, {} images)", r.prompts_per_step, r.images_per_step);
-  line(fmt::format("motif bench: mode {} | {} | {} | {} threads (ATen ops {}) | {} steps | vision: {}", r.mode, layout,
-                   r.precision, r.threads, r.aten_threads, r.steps, r.cached_features ? "cached features (tower skipped)" : "tower on pixels"));
+  line(fmt::format("motif bench: mode {} | {} | {}{} | {} threads (ATen ops {}) | {} steps | vision: {}", r.mode, layout,
+                   r.precision, r.kernels == "fused" ? "" : " | reference kernels", r.threads, r.aten_threads, r.steps, r.cached_features ? "cached features (tower skipped)" : "tower on pixels"));
   line(fmt::format("GEMM peak (measured in this run): fp32 {:.1f} GFLOP/s | bf16 {:.1f} GFLOP/s",
                    r.gemm_fp32_gflops, r.gemm_bf16_gflops));
   line("");
@@ -435,7 +450,8 @@ std::string bench_report(const std::vector<BenchResult>& results) {
     out += fmt::format("Ratios (samples/s over {} {}, steps interleaved in this run):\n\n", first.mode, first.layout);
     out += "| variant | samples/s | ratio | % of peak |\n| :--- | ---: | ---: | ---: |\n";
     for (const auto& r : results) {
-      out += fmt::format("| {} {} | {:.2f} | {:.2f}x | {:.1f}% |\n", r.mode, r.layout, r.samples_per_s,
+      out += fmt::format("| {} {}{} | {:.2f} | {:.2f}x | {:.1f}% |\n", r.mode, r.layout,
+                         r.kernels == "fused" ? "" : " (reference kernels)", r.samples_per_s,
                          r.samples_per_s / first.samples_per_s, 100 * r.peak_fraction);
     }
     out += "\n";

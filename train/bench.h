@@ -30,6 +30,8 @@ struct BenchOptions {
                                // shards with this model's cached features (motif cache-features
                                // --config BENCH.yaml) feed those and the tower is skipped
   bool profile = false;        // also rank the measured steps' operators by self time
+  bool with_reference_kernels = false;  // also run every variant on the plain ATen kernels
+                                        // (common/kernels.h), interleaved: the fused kernels' gain
 };
 
 struct PhaseSeconds {
@@ -47,6 +49,7 @@ struct Bf16Deviation {
 
 struct BenchResult {
   std::string mode, layout, precision;  // layout: plain | shared-prefix | unshared groups
+  std::string kernels = "fused";         // fused | reference (common/kernels.h)
   int threads = 1;       // OpenBLAS (and oneDNN) threads
   int aten_threads = 1;  // ATen's own ops (common/runtime.h: configure_threads)
   double gemm_fp32_gflops = 0, gemm_bf16_gflops = 0;

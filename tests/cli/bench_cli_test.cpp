@@ -60,6 +60,24 @@ TEST(BenchCli, TrainAndScoreWithUnsharedBaselinesInOneRun) {
 
 // Shards with the bench model's cached tower features: the steps skip the tower (vision time and
 // FLOPs 0); without the cache the same shards feed pixels through the tower.
+// The fused kernels against the plain ATen ones in one run: both variants step and are compared,
+// with the same FLOPs per step (the kernels change how, not what, is computed).
+TEST(BenchCli, ReferenceKernelsRunBesideTheFusedOnes) {
+  const auto r = bench("--mode train --with-reference-kernels --steps 1 --set bench.warmup=0");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("| train shared-prefix | "));
+  EXPECT_THAT(r.out, HasSubstr("| train shared-prefix (reference kernels) | "));
+  EXPECT_THAT(r.out, HasSubstr("| fp32 | reference kernels | "));
+  std::smatch m;
+  const std::regex flops(R"(\| GFLOP per step \(vision / forward / backward\) \| ([0-9.]+ / [0-9.]+ / [0-9.]+) \|)");
+  std::vector<std::string> counts;
+  for (auto it = std::sregex_iterator(r.out.begin(), r.out.end(), flops); it != std::sregex_iterator(); ++it) {
+    counts.push_back((*it)[1]);
+  }
+  ASSERT_EQ(counts.size(), 2u);
+  EXPECT_EQ(counts[0], counts[1]);
+}
+
 TEST(BenchCli, CachedFeaturesSkipTheTower) {
   const auto dir = test::temp_dir("bench_cli_cache");
   const auto m = test::motif_binary();

@@ -1,11 +1,14 @@
 // The fused kernels against the reference ATen formulas they replace, bit for bit (forward and
 // backward): rope_rows vs apply_rope(...)·scale; LoRA's in-place add vs base + scaling·B(A(x)).
+// RMSNorm's kernel sums the mean square in another order, so it is held to float rounding.
 #include <gmock/gmock.h>
 #include <torch/torch.h>
 
 #include "model/linear.h"
+#include "model/norms.h"
 #include "model/rotary.h"
 #include "lora/lora_linear.h"
+#include "tests/support/test_support.h"
 
 namespace motif::model {
 namespace {
@@ -69,6 +72,41 @@ TEST(LoraAdd, EqualsBasePlusScaledBranchBitForBit) {
   for (size_t i = 0; i < grads_ref.size(); ++i) {
     EXPECT_TRUE(torch::equal(grads_fused[i], grads_ref[i])) << "gradient " << i;
   }
+}
+
+TEST(RmsNormKernel, MatchesTheReferenceWithinFloatRounding) {
+  for (const int64_t d : {16, 512, 36}) {
+    at::manual_seed(d);
+    RMSNorm norm(d, 1e-6, at::TensorOptions().dtype(at::kFloat));
+    {
+      at::NoGradGuard no_grad;
+      norm->weight.normal_(1.0, 0.3);
+    }
+    norm->weight.requires_grad_(true);
+    auto x = (at::randn({2, 45, d}) * 3.0).requires_grad_(true);
+    auto x_ref = x.detach().clone().requires_grad_(true);
+    auto w_ref = norm->weight.detach().clone().requires_grad_(true);
+    auto y = norm->forward(x);
+    auto y_ref = rms_norm_reference(x_ref, w_ref, 1e-6);
+    EXPECT_TRUE(test::all_close("rmsnorm y d=" + std::to_string(d), y, y_ref, 2e-6));
+    auto g = at::randn(y.sizes());
+    auto grads = torch::autograd::grad({y}, {x, norm->weight}, {g});
+    auto grads_ref = torch::autograd::grad({y_ref}, {x_ref, w_ref}, {g});
+    EXPECT_TRUE(test::all_close("rmsnorm dx d=" + std::to_string(d), grads[0], grads_ref[0], 2e-6));
+    EXPECT_TRUE(test::rel_close("rmsnorm dw d=" + std::to_string(d), grads[1], grads_ref[1], 1e-5));
+    // Not the identity and not a plain scaling: the mean square and weight both matter.
+    EXPECT_GT((y - x).abs().max().item<double>(), 0.1);
+  }
+}
+
+TEST(RmsNormKernel, Bf16TakesTheReferenceFormula) {
+  RMSNorm norm(32, 1e-6, at::TensorOptions().dtype(at::kBFloat16));
+  {
+    at::NoGradGuard no_grad;
+    norm->weight.normal_(1.0, 0.3);
+  }
+  auto x = at::randn({5, 32}).to(at::kBFloat16);
+  EXPECT_TRUE(torch::equal(norm->forward(x), rms_norm_reference(x, norm->weight, 1e-6)));
 }
 
 }  // namespace

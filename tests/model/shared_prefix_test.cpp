@@ -206,6 +206,13 @@ TEST(SharedPrefix, RandomGqaEqualGroupsFoldedEverythingTrainable) {
   expect_shared_equals_plain(model, cs, 1e-5, 20);
 }
 
+// Prefixes of one length: no padding bias at all (the folded kernel's "no bias" input).
+TEST(SharedPrefix, RandomGqaEqualPrefixesFoldedWithoutPadding) {
+  auto model = random_gqa_model(8);
+  const auto cs = make_case(model->config, {9, 9}, {4, 4}, 14);
+  expect_shared_equals_plain(model, cs, 1e-5, 20);
+}
+
 // The plain forward asked for one position per row runs its last layer for that position only.
 TEST(SharedPrefix, PlainAnswerOnlyLastLayerEqualsFullForward) {
   auto model = fixture_model();
