@@ -2,8 +2,6 @@
 
 #include <dlfcn.h>
 
-#include "common/kernels.h"
-
 namespace motif {
 namespace {
 
@@ -43,7 +41,7 @@ void set_openblas_threads(int threads) {
 
 BlasThreads::BlasThreads(int threads) {
   const auto& lib = openblas();
-  if (lib.set_threads == nullptr || (threads == 1 && !fused_kernels())) return;
+  if (lib.set_threads == nullptr || threads <= 0) return;
   const int current = lib.get_threads();
   if (current == threads) return;
   lib.set_threads(threads);

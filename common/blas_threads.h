@@ -6,6 +6,8 @@
 // 56 on one, [90,64]x[64,90] at 45 and 75, while the big linears need both (170 vs 95).
 #pragma once
 
+#include "common/kernels.h"
+
 namespace motif {
 
 enum class OpenBlasThreading { absent, sequential, pthreads, openmp };
@@ -19,7 +21,7 @@ void set_openblas_threads(int threads);
 // OpenBLAS's thread count for a scope, restored after.
 class BlasThreads {
  public:
-  explicit BlasThreads(int threads);  // no-op without OpenBLAS or when already at `threads`
+  explicit BlasThreads(int threads);  // no-op without OpenBLAS, for threads <= 0, or when already there
   ~BlasThreads();
   BlasThreads(const BlasThreads&) = delete;
   BlasThreads& operator=(const BlasThreads&) = delete;
@@ -30,7 +32,7 @@ class BlasThreads {
 
 // The scope for GEMMs too small to gain from a second thread (not with the reference kernels).
 struct SmallGemmScope : BlasThreads {
-  SmallGemmScope() : BlasThreads(1) {}
+  SmallGemmScope() : BlasThreads(fused_kernels() ? 1 : 0) {}
 };
 
 }  // namespace motif

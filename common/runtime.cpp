@@ -13,7 +13,6 @@ namespace motif {
 namespace {
 int g_threads = 1;
 int g_explicit_threads = 0;
-int g_aten_threads = 1;
 }
 
 void configure_threads(int threads, bool onednn_gemms) {
@@ -27,12 +26,12 @@ void configure_threads(int threads, bool onednn_gemms) {
   // and runs its own pool; its OpenMP build follows omp_set_num_threads (so it keeps ATen's count).
   set_openblas_threads(threads);
   const bool own_pool = openblas_threading() == OpenBlasThreading::pthreads;
-  g_aten_threads = own_pool && !onednn_gemms ? 1 : threads;
-  if (at::get_num_threads() != g_aten_threads) at::set_num_threads(g_aten_threads);
+  const int aten = own_pool && !onednn_gemms ? 1 : threads;
+  if (at::get_num_threads() != aten) at::set_num_threads(aten);
   g_threads = threads;
 }
 
-int aten_threads() { return g_aten_threads; }
+int aten_threads() { return at::get_num_threads(); }
 
 int configured_threads() { return g_threads; }
 

@@ -15,7 +15,7 @@ namespace motif {
 // training +0..8%. bf16 GEMMs go through oneDNN on ATen's pool, so `onednn_gemms` keeps it whole.
 void configure_threads(int threads, bool onednn_gemms = false);
 
-// ATen's intra-op threads after configure_threads (1 or the configured count).
+// ATen's intra-op threads (after configure_threads: 1 or the configured count).
 int aten_threads();
 
 int configured_threads();

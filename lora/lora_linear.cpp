@@ -5,8 +5,8 @@
 #include <torch/torch.h>
 
 #include "common/error.h"
-#include "common/kernels.h"
 #include "common/blas_threads.h"
+#include "common/kernels.h"
 
 namespace motif::lora {
 namespace {

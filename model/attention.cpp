@@ -3,8 +3,8 @@
 #include <torch/torch.h>
 
 #include "common/error.h"
-#include "common/kernels.h"
 #include "common/blas_threads.h"
+#include "common/kernels.h"
 
 namespace motif::model {
 namespace {
@@ -46,6 +46,7 @@ void for_each_block(const Dims& m, F&& f) {
     for (int64_t h = 0; h < m.heads; ++h)
       for (int64_t k = 0; k < m.per_group; ++k) f(g, h, k, g * m.per_group + k);
 }
+
 // grouped_prefix_attention for fp32 as one autograd Function: the scores of both parts are written
 // by the GEMMs straight into one (G, H, K, T, P+S) buffer (no cat, no split), the softmax and its
 // backward run in place, and the outputs and gradients of the two parts accumulate in the GEMMs
@@ -54,9 +55,10 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
   struct Dims {
     int64_t groups, per_group, heads, kv_heads, rep, t, d, p, s;
   };
-  static Dims dims_of(const at::Tensor& q, const at::Tensor& own_k, const at::Tensor& prefix_k) {
-    const int64_t groups = prefix_k.size(0), heads = q.size(1), kv_heads = prefix_k.size(1);
-    return {groups, q.size(0) / groups, heads, kv_heads, heads / kv_heads, q.size(2), q.size(3), prefix_k.size(2),
+  // qg: the queries by group and head (G, H, K, T, d).
+  static Dims dims_of(const at::Tensor& qg, const at::Tensor& own_k, const at::Tensor& prefix_k) {
+    const int64_t heads = qg.size(1), kv_heads = prefix_k.size(1);
+    return {qg.size(0), qg.size(2), heads, kv_heads, heads / kv_heads, qg.size(3), qg.size(4), prefix_k.size(2),
             own_k.size(2)};
   }
   // x (G, H, K, T, n) -> the rows of group g, kv head hk as a matrix (rep·K·T, n); `cols` narrows
@@ -68,11 +70,11 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
   static at::Tensor forward(AutogradContext* ctx, const at::Tensor& q, const at::Tensor& own_k, const at::Tensor& own_v,
                             const at::Tensor& own_mask, const at::Tensor& prefix_k, const at::Tensor& prefix_v,
                             const at::Tensor& prefix_bias) {
-    const auto m = dims_of(q, own_k, prefix_k);
-    const int64_t w = m.p + m.s;
     // Queries by group and head: (G·K, H, T, d) -> (G, H, K, T, d).
-    auto qg = q.view({m.groups, m.per_group, m.heads, m.t, m.d}).permute({0, 2, 1, 3, 4}).contiguous();
-    auto probs = at::empty({m.groups, m.heads, m.per_group, m.t, w}, q.options());  // scores, then probabilities
+    const int64_t groups = prefix_k.size(0);
+    auto qg = q.view({groups, q.size(0) / groups, q.size(1), q.size(2), q.size(3)}).permute({0, 2, 1, 3, 4}).contiguous();
+    const auto m = dims_of(qg, own_k, prefix_k);
+    auto probs = at::empty({m.groups, m.heads, m.per_group, m.t, m.p + m.s}, q.options());  // scores, then probabilities
     for (int64_t g = 0; g < m.groups; ++g) {
       for (int64_t hk = 0; hk < m.kv_heads; ++hk) {
         auto out = rows_of(probs, m, g, hk, 0, m.p);
@@ -106,8 +108,6 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
       });
     }
     ctx->save_for_backward({qg, own_k, own_v, prefix_k, prefix_v, probs});
-    ctx->saved_data["groups"] = m.groups;
-    ctx->saved_data["per_group"] = m.per_group;
     return out.permute({0, 2, 3, 1, 4}).reshape({m.groups * m.per_group, m.t, m.heads * m.d});  // rows in order
   }
 
@@ -115,9 +115,7 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
     const auto saved = ctx->get_saved_variables();
     const auto &qg = saved[0], &own_k = saved[1], &own_v = saved[2], &prefix_k = saved[3], &prefix_v = saved[4];
     const auto& probs = saved[5];
-    const Dims m{ctx->saved_data["groups"].toInt(), ctx->saved_data["per_group"].toInt(), qg.size(1),
-                 prefix_k.size(1), qg.size(1) / prefix_k.size(1), qg.size(3), qg.size(4), prefix_k.size(2),
-                 own_k.size(2)};
+    const auto m = dims_of(qg, own_k, prefix_k);
     // (G·K, T, H·d) -> (G, H, K, T, d)
     const auto dout = grads[0].reshape({m.groups, m.per_group, m.t, m.heads, m.d}).permute({0, 3, 1, 2, 4}).contiguous();
     // dP = dOut·Vᵀ, in the probabilities' layout; dV = Pᵀ·dOut.
@@ -199,7 +197,8 @@ at::Tensor grouped_prefix_attention(const at::Tensor& q, const at::Tensor& own_k
     const auto bias = prefix_bias.defined() ? prefix_bias : at::empty({0}, q.options());
     return GroupedPrefixAttentionFunction::apply(q, own_k, own_v, own_mask, prefix_k, prefix_v, bias);
   }
-  // Other dtypes: the same computation in ATen ops (scores in the activation dtype, softmax in fp32).
+  // Other dtypes, and the reference kernels: the same computation in ATen ops (scores in the
+  // activation dtype, softmax in fp32).
   // Queries by group and head: (G·K, H, T, d) -> (G, H, K, T, d); one copy, as matmul would make.
   auto qg = q.view({groups, per_group, heads, t, d}).permute({0, 2, 1, 3, 4}).contiguous();
   // Prefix part: per group and kv head one GEMM over all rep·K·T query rows.

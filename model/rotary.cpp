@@ -10,49 +10,50 @@ namespace {
 using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
 
-// y = (x·cos + rotate_half(x)·sin)·scale over rows of [rows, heads, d]; cos/sin [rows, d].
-// rotate_half(x) = (-x[half:], x[:half]). Each product and sum rounds as in the ATen graph.
+// Calls f(in_row, cos_row, sin_row, out_row) for every row r and head h of in/out [rows, heads, d];
+// cos/sin are [rows, d], shared by a row's heads.
+template <typename F>
+void for_each_head_row(const float* in, const float* cos, const float* sin, int64_t rows, int64_t heads, int64_t d,
+                       float* out, F&& f) {
+  for (int64_t r = 0; r < rows; ++r) {
+    for (int64_t h = 0; h < heads; ++h) {
+      const int64_t at = (r * heads + h) * d;
+      f(in + at, cos + r * d, sin + r * d, out + at);
+    }
+  }
+}
+
+// y = (x·cos + rotate_half(x)·sin)·scale; rotate_half(x) = (-x[half:], x[:half]). Each product and
+// sum rounds as in the ATen graph.
 void rope_forward(const float* x, const float* cos, const float* sin, float scale, int64_t rows, int64_t heads,
                   int64_t d, float* y) {
   const int64_t half = d / 2;
-  for (int64_t r = 0; r < rows; ++r) {
-    const float* c = cos + r * d;
-    const float* s = sin + r * d;
-    for (int64_t h = 0; h < heads; ++h) {
-      const float* xr = x + (r * heads + h) * d;
-      float* yr = y + (r * heads + h) * d;
-      for (int64_t i = 0; i < half; ++i) {
-        const float a = xr[i] * c[i], b = (-xr[i + half]) * s[i];
-        yr[i] = (a + b) * scale;
-      }
-      for (int64_t i = half; i < d; ++i) {
-        const float a = xr[i] * c[i], b = xr[i - half] * s[i];
-        yr[i] = (a + b) * scale;
-      }
+  for_each_head_row(x, cos, sin, rows, heads, d, y, [&](const float* xr, const float* c, const float* s, float* yr) {
+    for (int64_t i = 0; i < half; ++i) {
+      const float a = xr[i] * c[i], b = (-xr[i + half]) * s[i];
+      yr[i] = (a + b) * scale;
     }
-  }
+    for (int64_t i = half; i < d; ++i) {
+      const float a = xr[i] * c[i], b = xr[i - half] * s[i];
+      yr[i] = (a + b) * scale;
+    }
+  });
 }
 
 // dx = g·cos + rotate_halfᵀ(g·sin), g = dy·scale; rotate_halfᵀ(u) = (u[half:], -u[:half]).
 void rope_backward(const float* dy, const float* cos, const float* sin, float scale, int64_t rows, int64_t heads,
                    int64_t d, float* dx) {
   const int64_t half = d / 2;
-  for (int64_t r = 0; r < rows; ++r) {
-    const float* c = cos + r * d;
-    const float* s = sin + r * d;
-    for (int64_t h = 0; h < heads; ++h) {
-      const float* gr = dy + (r * heads + h) * d;
-      float* dr = dx + (r * heads + h) * d;
-      for (int64_t i = 0; i < half; ++i) {
-        const float g = gr[i] * scale, g2 = gr[i + half] * scale;
-        dr[i] = g * c[i] + g2 * s[i + half];
-      }
-      for (int64_t i = half; i < d; ++i) {
-        const float g = gr[i] * scale, g1 = gr[i - half] * scale;
-        dr[i] = g * c[i] + (-(g1 * s[i - half]));
-      }
+  for_each_head_row(dy, cos, sin, rows, heads, d, dx, [&](const float* gr, const float* c, const float* s, float* dr) {
+    for (int64_t i = 0; i < half; ++i) {
+      const float g = gr[i] * scale, g2 = gr[i + half] * scale;
+      dr[i] = g * c[i] + g2 * s[i + half];
     }
-  }
+    for (int64_t i = half; i < d; ++i) {
+      const float g = gr[i] * scale, g1 = gr[i - half] * scale;
+      dr[i] = g * c[i] + (-(g1 * s[i - half]));
+    }
+  });
 }
 
 struct RopeFunction : public torch::autograd::Function<RopeFunction> {

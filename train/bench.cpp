@@ -340,16 +340,16 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
     deviation = measure_bf16_deviation(config, opt);
   }
   std::vector<std::unique_ptr<VariantRunner>> runners;
+  std::vector<std::pair<std::string, bool>> variants;  // (mode, share)
   for (const auto& mode : modes) {
-    runners.push_back(std::make_unique<VariantRunner>(config, opt, mode, opt.share));
-    if (opt.with_unshared && opt.share) runners.push_back(std::make_unique<VariantRunner>(config, opt, mode, false));
+    variants.emplace_back(mode, opt.share);
+    if (opt.with_unshared && opt.share) variants.emplace_back(mode, false);
   }
-  if (opt.with_reference_kernels) {
-    const size_t fused = runners.size();
-    for (size_t v = 0; v < fused; ++v) {
-      const auto& r = runners[v]->result();
-      const bool share = r.layout != "unshared groups";
-      runners.push_back(std::make_unique<VariantRunner>(config, opt, r.mode, share, Kernels::reference));
+  std::vector<Kernels> kernel_sets{Kernels::fused};
+  if (opt.with_reference_kernels) kernel_sets.push_back(Kernels::reference);
+  for (const auto k : kernel_sets) {
+    for (const auto& [mode, share] : variants) {
+      runners.push_back(std::make_unique<VariantRunner>(config, opt, mode, share, k));
     }
   }
   std::vector<PhaseSeconds> totals(runners.size());
