@@ -3,8 +3,10 @@
 #include <torch/torch.h>
 
 #include "common/error.h"
+#include "common/blas_gemm.h"
 #include "common/blas_threads.h"
 #include "common/kernels.h"
+#include "model/module_util.h"
 
 namespace motif::model {
 namespace {
@@ -47,6 +49,26 @@ void for_each_block(const Dims& m, F&& f) {
       for (int64_t k = 0; k < m.per_group; ++k) f(g, h, k, g * m.per_group + k);
 }
 
+// A float tensor's matrices (its last two dims, rows contiguous) by index, for gemm_rows.
+class Matrices {
+ public:
+  Matrices(const at::Tensor& x, const char* what) : base_(x.data_ptr<float>()), strides_(x.strides().vec()) {
+    MOTIF_CHECK(x.dim() >= 2 && x.stride(-1) == 1, "grouped attention: {} {} needs contiguous rows (strides {})",
+                what, shape_str(x.sizes()), shape_str(x.strides()));
+  }
+  // &x[index..][0][col]
+  float* at(std::initializer_list<int64_t> index, int64_t col = 0) const {
+    int64_t offset = col, dim = 0;
+    for (const int64_t i : index) offset += i * strides_[dim++];
+    return base_ + offset;
+  }
+  int64_t ld() const { return strides_[strides_.size() - 2]; }
+
+ private:
+  float* base_;
+  std::vector<int64_t> strides_;
+};
+
 // grouped_prefix_attention for fp32 as one autograd Function: the scores of both parts are written
 // by the GEMMs straight into one (G, H, K, T, P+S) buffer (no cat, no split), the softmax and its
 // backward run in place, and the outputs and gradients of the two parts accumulate in the GEMMs
@@ -81,11 +103,12 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
         at::mm_out(out, rows_of(qg, m, g, hk, 0, m.d), prefix_k[g][hk].t());  // (rep·K·T, d)·(d, P)
       }
     }
+    const Matrices Q(qg, "q"), K(own_k, "own_k"), V(own_v, "own_v"), P(probs, "scores");
     {
       SmallGemmScope small;
-      for_each_block(m, [&](int64_t g, int64_t h, int64_t k, int64_t r) {
-        auto out = probs[g][h][k].narrow(-1, m.p, m.s);
-        at::mm_out(out, qg[g][h][k], own_k[r][h / m.rep].t());  // (T, d)·(d, S)
+      for_each_block(m, [&](int64_t g, int64_t h, int64_t k, int64_t r) {  // (T, d)·(d, S)
+        gemm_rows(false, true, m.t, m.s, m.d, 1.0f, Q.at({g, h, k}), Q.ld(), K.at({r, h / m.rep}), K.ld(), 0.0f,
+                  P.at({g, h, k}, m.p), P.ld());
       });
     }
     probs.narrow(-1, m.p, m.s)
@@ -102,9 +125,11 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
       }
     }
     {
+      const Matrices O(out, "out");
       SmallGemmScope small;
-      for_each_block(m, [&](int64_t g, int64_t h, int64_t k, int64_t r) {
-        out[g][h][k].addmm_(probs[g][h][k].narrow(-1, m.p, m.s), own_v[r][h / m.rep]);  // += (T, S)·(S, d)
+      for_each_block(m, [&](int64_t g, int64_t h, int64_t k, int64_t r) {  // += (T, S)·(S, d)
+        gemm_rows(false, false, m.t, m.d, m.s, 1.0f, P.at({g, h, k}, m.p), P.ld(), V.at({r, h / m.rep}), V.ld(), 1.0f,
+                  O.at({g, h, k}), O.ld());
       });
     }
     ctx->save_for_backward({qg, own_k, own_v, prefix_k, prefix_v, probs});
@@ -121,7 +146,9 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
     // dP = dOut·Vᵀ, in the probabilities' layout; dV = Pᵀ·dOut.
     auto dprobs = at::empty_like(probs);
     auto dprefix_v = at::empty_like(prefix_v), dprefix_k = at::empty_like(prefix_k);
-    auto down_v = at::zeros_like(own_v), down_k = at::zeros_like(own_k);
+    // Own keys/values' gradients: written by the first query head of each kv head (beta 0), added to
+    // by the others, so no zero fill.
+    auto down_v = at::empty_like(own_v), down_k = at::empty_like(own_k);
     for (int64_t g = 0; g < m.groups; ++g) {
       for (int64_t hk = 0; hk < m.kv_heads; ++hk) {
         const auto dout_rows = rows_of(dout, m, g, hk, 0, m.d);
@@ -131,12 +158,16 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
         at::mm_out(dv, rows_of(probs, m, g, hk, 0, m.p).t(), dout_rows);       // (P, rep·K·T)·(rep·K·T, d)
       }
     }
+    const Matrices Q(qg, "q"), K(own_k, "own_k"), V(own_v, "own_v"), P(probs, "probs"), dO(dout, "dout"),
+        dP(dprobs, "dprobs"), dK(down_k, "dk"), dV(down_v, "dv");
     {
       SmallGemmScope small;
       for_each_block(m, [&](int64_t g, int64_t h, int64_t k, int64_t r) {
-        auto dp = dprobs[g][h][k].narrow(-1, m.p, m.s);
-        at::mm_out(dp, dout[g][h][k], own_v[r][h / m.rep].t());                // (T, d)·(d, S)
-        down_v[r][h / m.rep].addmm_(probs[g][h][k].narrow(-1, m.p, m.s).t(), dout[g][h][k]);  // += (S, T)·(T, d)
+        const int64_t hk = h / m.rep;
+        gemm_rows(false, true, m.t, m.s, m.d, 1.0f, dO.at({g, h, k}), dO.ld(), V.at({r, hk}), V.ld(), 0.0f,
+                  dP.at({g, h, k}, m.p), dP.ld());                                // (T, d)·(d, S)
+        gemm_rows(true, false, m.s, m.d, m.t, 1.0f, P.at({g, h, k}, m.p), P.ld(), dO.at({g, h, k}), dO.ld(),
+                  h % m.rep == 0 ? 0.0f : 1.0f, dV.at({r, hk}), dV.ld());        // (+)= (S, T)·(T, d)
       });
     }
     at::_softmax_backward_data_out(dprobs, dprobs, probs, -1, at::kFloat);     // dS, in place
@@ -151,11 +182,14 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
       }
     }
     {
+      const Matrices dQ(dqg, "dq");
       SmallGemmScope small;
-      for_each_block(m, [&](int64_t g, int64_t h, int64_t k, int64_t r) {
-        const auto ds = dprobs[g][h][k].narrow(-1, m.p, m.s);
-        dqg[g][h][k].addmm_(ds, own_k[r][h / m.rep]);                           // += (T, S)·(S, d)
-        down_k[r][h / m.rep].addmm_(ds.t(), qg[g][h][k]);                       // += (S, T)·(T, d)
+      for_each_block(m, [&](int64_t g, int64_t h, int64_t k, int64_t r) {  // dS in dP's place
+        const int64_t hk = h / m.rep;
+        gemm_rows(false, false, m.t, m.d, m.s, 1.0f, dP.at({g, h, k}, m.p), dP.ld(), K.at({r, hk}), K.ld(), 1.0f,
+                  dQ.at({g, h, k}), dQ.ld());                                     // += (T, S)·(S, d)
+        gemm_rows(true, false, m.s, m.d, m.t, 1.0f, dP.at({g, h, k}, m.p), dP.ld(), Q.at({g, h, k}), Q.ld(),
+                  h % m.rep == 0 ? 0.0f : 1.0f, dK.at({r, hk}), dK.ld());        // (+)= (S, T)·(T, d)
       });
     }
     // (G, H, K, T, d) -> (G·K, H, T, d)
@@ -175,10 +209,12 @@ at::Tensor repeat_kv(const at::Tensor& x, int64_t heads) {
 at::Tensor eager_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v, const at::Tensor& mask) {
   const int64_t heads = q.size(1);
   MOTIF_CHECK(heads % k.size(1) == 0, "attention: {} query heads are not a multiple of {} kv heads", heads, k.size(1));
-  auto scores = at::matmul(q, repeat_kv(k, heads).transpose(2, 3));          // (B, H, T, S)
+  // Heads contiguous first: ATen's bmm runs GEMMs on per-head views of the projections' (B, T, H, d)
+  // layout (row stride H·d) many times slower than on (B, H, T, d) copies.
+  auto scores = at::matmul(q.contiguous(), repeat_kv(k, heads).contiguous().transpose(2, 3));  // (B, H, T, S)
   if (mask.defined()) scores.add_(mask.to(scores.scalar_type()));
   auto probs = at::softmax(scores, -1, at::kFloat).to(q.scalar_type());
-  auto out = at::matmul(probs, repeat_kv(v, heads));                          // (B, H, T, d)
+  auto out = at::matmul(probs, repeat_kv(v, heads).contiguous());             // (B, H, T, d)
   return out.transpose(1, 2).reshape({q.size(0), q.size(2), heads * q.size(3)});
 }
 

@@ -1,9 +1,14 @@
 // The fused kernels against the reference ATen formulas they replace, bit for bit (forward and
 // backward): rope_rows vs apply_rope(...)·scale; LoRA's in-place add vs base + scaling·B(A(x)).
+// gemm_rows (raw BLAS on strided sub-matrices) against at::mm, to float rounding.
 // RMSNorm's kernel sums the mean square in another order, so it is held to float rounding.
 #include <gmock/gmock.h>
 #include <torch/torch.h>
 
+#include <fmt/format.h>
+
+#include "common/blas_gemm.h"
+#include "common/error.h"
 #include "model/linear.h"
 #include "model/norms.h"
 #include "model/rotary.h"
@@ -107,6 +112,31 @@ TEST(RmsNormKernel, Bf16TakesTheReferenceFormula) {
   }
   auto x = at::randn({5, 32}).to(at::kBFloat16);
   EXPECT_TRUE(torch::equal(norm->forward(x), rms_norm_reference(x, norm->weight, 1e-6)));
+}
+
+TEST(GemmRows, EveryTransposeOnStridedBlocksMatchesMm) {
+  at::manual_seed(5);
+  const int64_t m = 7, n = 5, k = 9;
+  for (const bool ta : {false, true}) {
+    for (const bool tb : {false, true}) {
+      for (const float beta : {0.0f, 1.0f}) {
+        // Each operand a block of a wider buffer (row stride > columns), as the attention blocks are.
+        auto a_buf = at::randn({ta ? k : m, (ta ? m : k) + 3}), b_buf = at::randn({tb ? n : k, (tb ? k : n) + 2});
+        auto a = a_buf.narrow(1, 1, ta ? m : k), b = b_buf.narrow(1, 2, tb ? k : n);
+        auto c_buf = at::randn({m, n + 4});
+        auto c = c_buf.narrow(1, 3, n);
+        const auto expected = (ta ? a.t() : a).mm(tb ? b.t() : b).mul(0.5) + c * beta;
+        const auto untouched = c_buf.narrow(1, 0, 3).clone();
+        gemm_rows(ta, tb, m, n, k, 0.5f, a.data_ptr<float>(), a.stride(0), b.data_ptr<float>(), b.stride(0), beta,
+                  c.data_ptr<float>(), c.stride(0));
+        const std::string what = fmt::format("gemm ta={} tb={} beta={}", ta, tb, beta);
+        EXPECT_TRUE(test::all_close(what, c, expected, 1e-5));
+        EXPECT_TRUE(torch::equal(c_buf.narrow(1, 0, 3), untouched)) << what << ": wrote outside its block";
+      }
+    }
+  }
+  float x = 0;
+  EXPECT_THROW(gemm_rows(false, false, 2, 2, 2, 1.0f, &x, 1, &x, 2, 0.0f, &x, 2), Error);  // lda 1 < k 2
 }
 
 }  // namespace

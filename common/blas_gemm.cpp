@@ -1,0 +1,43 @@
+#include "common/blas_gemm.h"
+
+#include <dlfcn.h>
+
+#include <limits>
+
+#include "common/error.h"
+
+namespace motif {
+namespace {
+
+using Sgemm = void (*)(const char* transa, const char* transb, const int* m, const int* n, const int* k,
+                       const float* alpha, const float* a, const int* lda, const float* b, const int* ldb,
+                       const float* beta, float* c, const int* ldc);
+
+Sgemm sgemm() {
+  static const Sgemm f = reinterpret_cast<Sgemm>(::dlsym(RTLD_DEFAULT, "sgemm_"));
+  MOTIF_CHECK(f != nullptr, "BLAS: sgemm_ is not loaded in this process (LibTorch links it through libblas.so.3)");
+  return f;
+}
+
+int blas_int(int64_t v, const char* what) {
+  MOTIF_CHECK(v >= 0 && v <= std::numeric_limits<int>::max(), "gemm_rows: {} = {} does not fit BLAS's int", what, v);
+  return static_cast<int>(v);
+}
+
+}  // namespace
+
+void gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, float alpha, const float* a,
+               int64_t lda, const float* b, int64_t ldb, float beta, float* c, int64_t ldc) {
+  if (m == 0 || n == 0) return;
+  // Row-major C = op(A)·op(B) is column-major Cᵀ = op(B)ᵀ·op(A)ᵀ, and a row-major matrix is its
+  // transpose in column-major: so B comes first, each with its own flag.
+  const int mi = blas_int(m, "m"), ni = blas_int(n, "n"), ki = blas_int(k, "k");
+  const int la = blas_int(lda, "lda"), lb = blas_int(ldb, "ldb"), lc = blas_int(ldc, "ldc");
+  MOTIF_CHECK(k > 0, "gemm_rows: empty inner dimension");
+  MOTIF_CHECK(ldc >= n && lda >= (trans_a ? m : k) && ldb >= (trans_b ? k : n),
+              "gemm_rows: row strides {}/{}/{} too small for [{}, {}]·[{}, {}]", lda, ldb, ldc, m, k, k, n);
+  const char ta = trans_a ? 'T' : 'N', tb = trans_b ? 'T' : 'N';
+  sgemm()(&tb, &ta, &ni, &mi, &ki, &alpha, b, &lb, a, &la, &beta, c, &lc);
+}
+
+}  // namespace motif
