@@ -1,10 +1,15 @@
-// motif bench --config FILE [--mode train|score|train,score] [--with-unshared] [--with-reference-kernels] [--group K]
+// motif bench --config FILE [--mode train|score|train,score] [--with-unshared] [--with-reference-kernels]
+//             [--without-kernel NAME ...] [--group K]
 //             [--no-share] [--steps N] [--shards DIR] [--profile]
 //             [--set k=v ...]
 // Times training or scoring steps at a bench config's shapes against this run's GEMM peak.
 #include <cstdio>
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include "cli/commands.h"
+#include "common/kernels.h"
 #include "train/bench.h"
 
 namespace motif::cli {
@@ -33,6 +38,9 @@ Action register_bench(CLI::App& app) {
   cmd->add_flag("--profile", a->options.profile, "rank the measured steps' operators by self time");
   cmd->add_flag("--with-reference-kernels", a->options.with_reference_kernels,
                 "also run every variant on the plain ATen kernels, interleaved (the fused kernels' gain)");
+  cmd->add_option("--without-kernel", a->options.without_kernels,
+                  "also run every variant with this one kernel on its plain ATen composition, interleaved "
+                  "(its gain alone; repeatable): " + fmt::format("{}", fmt::join(kernel_names(), ", ")));
   cmd->add_option("--set", a->sets, "override a key: --set train.bf16=true (repeatable)");
   return [a] {
     const auto config = train::load_train_config(a->config, a->sets);

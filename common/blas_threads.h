@@ -32,7 +32,7 @@ class BlasThreads {
 
 // The scope for GEMMs too small to gain from a second thread (not with the reference kernels).
 struct SmallGemmScope : BlasThreads {
-  SmallGemmScope() : BlasThreads(fused_kernels() ? 1 : 0) {}
+  SmallGemmScope() : BlasThreads(fused(Kernel::small_gemm_threads) ? 1 : 0) {}
 };
 
 }  // namespace motif

@@ -1,16 +1,47 @@
-// Which implementation the model's hot spots use: MotIF's fused kernels (default) or the plain
-// ATen compositions they replace (RMSNorm, RoPE, the LoRA branch, grouped prefix attention, and
-// the one-thread scope for small GEMMs). The reference set exists to measure the fused one against
-// in one process (`motif bench --with-reference-kernels`) and to test it; results agree to float
-// rounding (bit for bit where the kernel's header says so).
+// Which implementation each of the model's hot spots uses: MotIF's fused kernel (default) or the
+// plain ATen composition it replaces. The reference versions exist to measure each fused kernel
+// against in one process (`motif bench --with-reference-kernels`, `--without-kernel NAME`) and to
+// test it; results agree to float rounding (bit for bit where the kernel's header says so).
 #pragma once
+
+#include <bitset>
+#include <string>
+#include <vector>
 
 namespace motif {
 
-enum class Kernels { fused, reference };
+enum class Kernel {
+  rms_norm,            // model/norms.cpp: one pass per row each way
+  rope,                // model/rotary.cpp: rope_rows on the projection's layout
+  lora_add,            // lora/lora_linear.cpp: the branch accumulated into the base output
+  grouped_attention,   // model/attention.cpp: shared-prefix groups' attention as one Function
+  causal_blocks,       // model/attention.cpp: causal self-attention skipping masked key blocks
+  small_gemm_threads,  // common/blas_threads.h: small GEMMs on one OpenBLAS thread
+  count
+};
 
-void set_kernels(Kernels k);
-Kernels kernels();
-inline bool fused_kernels() { return kernels() == Kernels::fused; }
+// The kernels set to their reference composition (empty: all fused).
+struct KernelSet {
+  std::bitset<static_cast<size_t>(Kernel::count)> reference;
+  static KernelSet all_fused() { return {}; }
+  static KernelSet all_reference() { return {decltype(reference)().set()}; }
+  static KernelSet without(Kernel k) {
+    KernelSet s;
+    s.reference.set(static_cast<size_t>(k));
+    return s;
+  }
+  bool fused(Kernel k) const { return !reference.test(static_cast<size_t>(k)); }
+  // "fused", "reference", or "without rope, lora_add"
+  std::string label() const;
+};
+
+void set_kernels(const KernelSet& k);
+const KernelSet& kernels();
+inline bool fused(Kernel k) { return kernels().fused(k); }
+
+const char* kernel_name(Kernel k);
+std::vector<std::string> kernel_names();
+// Throws motif::Error naming the known kernels.
+Kernel kernel_from_name(const std::string& name);
 
 }  // namespace motif

@@ -85,7 +85,7 @@ at::Tensor LoraDelta::forward(const at::Tensor& x) {
 }
 
 void LoraDelta::add_to(at::Tensor& y, const at::Tensor& x) {
-  if (y.scalar_type() != at::kFloat || x.scalar_type() != at::kFloat || !fused_kernels()) {
+  if (y.scalar_type() != at::kFloat || x.scalar_type() != at::kFloat || !fused(Kernel::lora_add)) {
     y.add_(forward(x));
     return;
   }

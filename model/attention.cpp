@@ -2,6 +2,8 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
+
 #include "common/error.h"
 #include "common/blas_gemm.h"
 #include "common/blas_threads.h"
@@ -198,6 +200,91 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
   }
 };
 
+// Causal self-attention for fp32 in row blocks, as one autograd Function: queries [r0, r1) are
+// scored against keys [0, r1) only. The keys after a query are masked (exp of the dtype's lowest is
+// exactly 0), so the probabilities equal eager attention's to float rounding (the softmax sums run
+// over fewer zeros), with (blocks + 1) / (2·blocks) of the score FLOPs. Rows whose every key is
+// masked (left padding) get another meaningless average than eager's; nothing reads them.
+struct CausalBlockAttentionFunction : public torch::autograd::Function<CausalBlockAttentionFunction> {
+  struct Dims {
+    int64_t batch, heads, rep, t, d, blocks;
+    int64_t begin(int64_t i) const { return t * i / blocks; }  // rows of block i: [begin(i), begin(i + 1))
+  };
+  static Dims dims_of(const at::Tensor& q, const at::Tensor& k, int64_t blocks) {
+    return {q.size(0), q.size(1), q.size(1) / k.size(1), q.size(2), q.size(3), blocks};
+  }
+
+  // q [B, H, T, d]; k, v [B, Hkv, T, d]; mask [1 or B, 1, T, T] -> out [B, T, H·d]
+  static at::Tensor forward(AutogradContext* ctx, const at::Tensor& q_in, const at::Tensor& k_in,
+                            const at::Tensor& v_in, const at::Tensor& mask, int64_t blocks) {
+    const auto q = q_in.contiguous(), k = k_in.contiguous(), v = v_in.contiguous();
+    const auto m = dims_of(q, k, blocks);
+    auto out = at::empty({m.batch, m.heads, m.t, m.d}, q.options());
+    const Matrices Q(q, "q"), K(k, "k"), V(v, "v"), O(out, "out");
+    variable_list saved = {q, k, v};
+    for (int64_t b = 0; b < m.batch; ++b) {
+      const auto mask_b = mask[mask.size(0) == 1 ? 0 : b][0];  // (T, T)
+      for (int64_t i = 0; i < m.blocks; ++i) {
+        const int64_t r0 = m.begin(i), rows = m.begin(i + 1) - r0, keys = r0 + rows;
+        auto probs = at::empty({m.heads, rows, keys}, q.options());  // scores, then probabilities
+        const Matrices P(probs, "scores");
+        for (int64_t h = 0; h < m.heads; ++h) {  // (rows, d)·(d, keys)
+          gemm_rows(false, true, rows, keys, m.d, 1.0f, Q.at({b, h, r0}), Q.ld(), K.at({b, h / m.rep}),
+                    K.ld(), 0.0f, P.at({h}), P.ld());
+        }
+        probs.add_(mask_b.narrow(0, r0, rows).narrow(1, 0, keys).to(at::kFloat));
+        at::_softmax_out(probs, probs, -1, false);
+        for (int64_t h = 0; h < m.heads; ++h) {  // (rows, keys)·(keys, d)
+          gemm_rows(false, false, rows, m.d, keys, 1.0f, P.at({h}), P.ld(), V.at({b, h / m.rep}), V.ld(), 0.0f,
+                    O.at({b, h, r0}), O.ld());
+        }
+        saved.push_back(probs);
+      }
+    }
+    ctx->save_for_backward(saved);
+    ctx->saved_data["blocks"] = blocks;
+    return out.transpose(1, 2).reshape({m.batch, m.t, m.heads * m.d});
+  }
+
+  static variable_list backward(AutogradContext* ctx, variable_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const auto &q = saved[0], &k = saved[1], &v = saved[2];
+    const auto m = dims_of(q, k, ctx->saved_data["blocks"].toInt());
+    // (B, T, H·d) -> (B, H, T, d)
+    const auto dout = grads[0].reshape({m.batch, m.t, m.heads, m.d}).transpose(1, 2).contiguous();
+    auto dq = at::empty_like(q), dk = at::empty_like(k), dv = at::empty_like(v);
+    const Matrices Q(q, "q"), K(k, "k"), V(v, "v"), dO(dout, "dout"), dQ(dq, "dq"), dK(dk, "dk"), dV(dv, "dv");
+    for (int64_t b = 0; b < m.batch; ++b) {
+      // Last block first: it spans every key, so its first head per kv head writes dK, dV (beta 0)
+      // and everything after adds.
+      for (int64_t i = m.blocks - 1; i >= 0; --i) {
+        const int64_t r0 = m.begin(i), rows = m.begin(i + 1) - r0, keys = r0 + rows;
+        const auto& probs = saved[3 + b * m.blocks + i];
+        auto dprobs = at::empty_like(probs);
+        const Matrices P(probs, "probs"), dP(dprobs, "dprobs");
+        for (int64_t h = 0; h < m.heads; ++h) {
+          const int64_t hk = h / m.rep;
+          const float beta = i == m.blocks - 1 && h % m.rep == 0 ? 0.0f : 1.0f;
+          gemm_rows(false, true, rows, keys, m.d, 1.0f, dO.at({b, h, r0}), dO.ld(), V.at({b, hk}), V.ld(),
+                    0.0f, dP.at({h}), dP.ld());                                   // dP = dO·Vᵀ
+          gemm_rows(true, false, keys, m.d, rows, 1.0f, P.at({h}), P.ld(), dO.at({b, h, r0}), dO.ld(), beta,
+                    dV.at({b, hk}), dV.ld());                                     // dV[0, keys) (+)= Pᵀ·dO
+        }
+        at::_softmax_backward_data_out(dprobs, dprobs, probs, -1, at::kFloat);  // dS, in place
+        for (int64_t h = 0; h < m.heads; ++h) {
+          const int64_t hk = h / m.rep;
+          const float beta = i == m.blocks - 1 && h % m.rep == 0 ? 0.0f : 1.0f;
+          gemm_rows(false, false, rows, m.d, keys, 1.0f, dP.at({h}), dP.ld(), K.at({b, hk}), K.ld(), 0.0f,
+                    dQ.at({b, h, r0}), dQ.ld());                           // dQ = dS·K
+          gemm_rows(true, false, keys, m.d, rows, 1.0f, dP.at({h}), dP.ld(), Q.at({b, h, r0}), Q.ld(), beta,
+                    dK.at({b, hk}), dK.ld());                                     // dK[0, keys) (+)= dSᵀ·Q
+        }
+      }
+    }
+    return {dq, dk, dv, at::Tensor(), at::Tensor()};
+  }
+};
+
 // [B, Hkv, S, d] -> [B, H, S, d], each kv head repeated H/Hkv times in place (repeat_kv).
 at::Tensor repeat_kv(const at::Tensor& x, int64_t heads) {
   const int64_t kv_heads = x.size(1);
@@ -218,6 +305,20 @@ at::Tensor eager_attention(const at::Tensor& q, const at::Tensor& k, const at::T
   return out.transpose(1, 2).reshape({q.size(0), q.size(2), heads * q.size(3)});
 }
 
+int64_t causal_blocks(int64_t seq_len) { return std::clamp<int64_t>(seq_len / 128, 1, 8); }
+
+at::Tensor causal_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v, const at::Tensor& mask,
+                            int64_t blocks) {
+  const int64_t heads = q.size(1), t = q.size(2);
+  MOTIF_CHECK(heads % k.size(1) == 0, "attention: {} query heads are not a multiple of {} kv heads", heads, k.size(1));
+  MOTIF_CHECK(k.size(2) == t && mask.defined() && mask.dim() == 4 && mask.size(2) == t && mask.size(3) == t &&
+                  (mask.size(0) == 1 || mask.size(0) == q.size(0)),
+              "causal attention: mask {} does not cover {} queries x {} keys", shape_str(mask.sizes()), t, k.size(2));
+  const bool fp32 = q.scalar_type() == at::kFloat && k.scalar_type() == at::kFloat && v.scalar_type() == at::kFloat;
+  if (!fp32 || !fused(Kernel::causal_blocks) || blocks <= 1 || t < blocks) return eager_attention(q, k, v, mask);
+  return CausalBlockAttentionFunction::apply(q, k, v, mask, blocks);
+}
+
 at::Tensor grouped_prefix_attention(const at::Tensor& q, const at::Tensor& own_k, const at::Tensor& own_v,
                                     const at::Tensor& own_mask, const at::Tensor& prefix_k,
                                     const at::Tensor& prefix_v, const at::Tensor& prefix_bias) {
@@ -228,7 +329,7 @@ at::Tensor grouped_prefix_attention(const at::Tensor& q, const at::Tensor& own_k
   MOTIF_CHECK(heads % kv_heads == 0, "attention: {} query heads are not a multiple of {} kv heads", heads, kv_heads);
   const int64_t per_group = rows / groups, rep = heads / kv_heads;
   if (q.scalar_type() == at::kFloat && own_k.scalar_type() == at::kFloat && prefix_k.scalar_type() == at::kFloat &&
-      fused_kernels()) {
+      fused(Kernel::grouped_attention)) {
     // Autograd functions take defined tensors only: no bias is an empty one.
     const auto bias = prefix_bias.defined() ? prefix_bias : at::empty({0}, q.options());
     return GroupedPrefixAttentionFunction::apply(q, own_k, own_v, own_mask, prefix_k, prefix_v, bias);

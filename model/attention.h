@@ -21,6 +21,16 @@ namespace motif::model {
 // -> [B, T, H·d] (heads concatenated, ready for o_proj). H must be a multiple of Hkv (grouped-query attention repeats kv heads).
 at::Tensor eager_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v, const at::Tensor& mask);
 
+// Self-attention under a causal mask: q [B, H, T, d]; k, v [B, Hkv, T, d]; mask additive
+// [1 or B, 1, T, T] hiding every key after its query (causal_mask with no prefix; key padding on
+// top is fine) -> [B, T, H·d]. fp32 with the fused kernels: queries in `blocks` row blocks, each
+// scored only against the keys up to its last row (the rest are masked, probability exactly 0).
+// Otherwise, or with blocks <= 1: eager_attention.
+at::Tensor causal_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v, const at::Tensor& mask,
+                            int64_t blocks);
+// The row blocks worth it for T queries: T / 128, 1 to 8 (none below 256 positions).
+int64_t causal_blocks(int64_t seq_len);
+
 // q [G·K, H, T, d]; own_k, own_v [G·K, Hkv, S, d]; own_mask additive [G·K, 1, T, S];
 // prefix_k, prefix_v [G, Hkv, P, d]; prefix_bias additive [G, 1, 1, P] or undefined (every prefix
 // key visible) -> [G·K, T, H·d].

@@ -75,7 +75,11 @@ at::Tensor LlamaAttentionImpl::forward(const at::Tensor& h, const at::Tensor& co
       k = at::cat({ctx.prefix->k.expand({batch, -1, -1, -1}), k}, 2);
       v = at::cat({ctx.prefix->v.expand({batch, -1, -1, -1}), v}, 2);
     }
-    out = eager_attention(q, k, v, m);
+    if (ctx.causal && !ctx.query_index.defined()) {
+      out = causal_attention(q, k, v, m, causal_blocks(q_len));
+    } else {
+      out = eager_attention(q, k, v, m);
+    }
   }
   return o_proj->forward(out);
 }
@@ -129,6 +133,7 @@ at::Tensor LlamaModelImpl::forward(const at::Tensor& inputs_embeds, const at::Te
     ctx.grouped = opts.grouped_prefix;
     ctx.prefix_bias = opts.prefix_bias;
     if (last) ctx.query_index = opts.last_layer_query;
+    ctx.causal = opts.causal && ctx.prefix == nullptr;
     LayerKV per_row;  // the prefix rows each batch row continues (gradients scatter back)
     if (ctx.prefix != nullptr && !ctx.grouped && opts.prefix_rows.defined()) {
       per_row = {ctx.prefix->k.index_select(0, opts.prefix_rows), ctx.prefix->v.index_select(0, opts.prefix_rows)};

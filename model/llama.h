@@ -38,6 +38,8 @@ struct LayerContext {
                                     // undefined when every prefix key is visible
   at::Tensor query_index;           // [B] int64: compute only row b's position query_index[b]
                                     // (output [B, 1, D]); keys/values still use every position
+  bool causal = false;              // no prefix, and the mask hides every key after its query
+                                    // (causal_attention may skip those blocks)
 };
 
 class LlamaAttentionImpl : public torch::nn::Module {
@@ -87,6 +89,8 @@ struct DecoderOptions {
                                     // known (a shared prefix needs no hidden states); returns {}
   bool checkpoint_layers = false;   // recompute each layer in backward (saves activations)
   Taps* taps = nullptr;             // decoder_layer_{i}_output, final_norm_output
+  bool causal = false;              // mask is causal_mask(attention_mask, 0, ...) and there is no
+                                    // prefix: every key after its query is hidden
 };
 
 class LlamaModelImpl : public torch::nn::Module {

@@ -83,6 +83,7 @@ LlavaOutput LlavaImpl::forward(const LlavaInputs& in, const ForwardOptions& opts
   DecoderOptions dec;
   dec.checkpoint_layers = opts.checkpoint_layers;
   dec.taps = opts.taps;
+  dec.causal = true;  // the mask above
   // Answer-only last layer when just one position per row is asked for and there is no loss.
   const bool one_position = !opts.full_logits && !m.labels.defined() && opts.logit_positions.defined() &&
                             opts.logit_positions.dim() == 2 && opts.logit_positions.size(1) == 1;

@@ -113,7 +113,7 @@ RMSNormImpl::RMSNormImpl(int64_t dim, double eps_, const at::TensorOptions& opti
 }
 
 at::Tensor RMSNormImpl::forward(const at::Tensor& x) {
-  if (x.scalar_type() != at::kFloat || weight.scalar_type() != at::kFloat || !fused_kernels()) {
+  if (x.scalar_type() != at::kFloat || weight.scalar_type() != at::kFloat || !fused(Kernel::rms_norm)) {
     return rms_norm_reference(x, weight, eps);
   }
   const int64_t d = weight.size(0);

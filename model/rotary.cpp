@@ -107,7 +107,7 @@ namespace motif::model {
 
 at::Tensor rope_rows(const at::Tensor& x, const at::Tensor& cos, const at::Tensor& sin, double scale) {
   const int64_t batch = x.size(0), seq_len = x.size(1);
-  if (x.scalar_type() != at::kFloat || cos.scalar_type() != at::kFloat || x.size(3) % 2 != 0 || !fused_kernels()) {
+  if (x.scalar_type() != at::kFloat || cos.scalar_type() != at::kFloat || x.size(3) % 2 != 0 || !fused(Kernel::rope)) {
     auto y = apply_rope(x.transpose(1, 2), cos, sin);
     if (scale != 1.0) y = y * scale;
     return y.transpose(1, 2);

@@ -48,6 +48,7 @@ SharedPrefixOutput forward_shared_prefix(LlavaImpl& model, const SharedPrefixInp
   DecoderOptions prefix_opts;
   prefix_opts.kv_out = &cache;
   prefix_opts.kv_only = true;
+  prefix_opts.causal = true;  // the mask below
   lm->model->forward(prefix.inputs_embeds, prefix.position_ids, causal_mask(prefix.attention_mask, 0, dtype),
                      prefix_opts);
 

@@ -13,6 +13,7 @@
 #include "data/image_preprocess.h"
 #include "data/pair_stream.h"
 #include "data/pixel_values.h"
+#include "model/attention.h"
 #include "model/shared_prefix.h"
 #include "train/feature_cache.h"
 #include "train/gemm_peak.h"
@@ -153,6 +154,11 @@ int64_t peak_rss_mb() {
 
 namespace {
 
+// A variant's kernel label as the report says it: "reference kernels", "without rope".
+std::string kernels_note(const std::string& label) {
+  return label == "reference" ? "reference kernels" : label;
+}
+
 // What one step computed, for comparing precisions on the same inputs.
 struct StepProbe {
   at::Tensor logits;               // [R, V] fp32
@@ -165,7 +171,7 @@ struct StepProbe {
 class VariantRunner {
  public:
   VariantRunner(const TrainConfig& config, const BenchOptions& opt, const std::string& mode, bool share,
-                Kernels kernels = Kernels::fused)
+                KernelSet kernels = KernelSet::all_fused())
       : config_(config), train_(mode == "train"), kernels_(kernels), session_(open_session(config)) {
     const auto& b = config.bench;
     group_ = opt.group >= 0 ? opt.group : b.group;
@@ -188,7 +194,7 @@ class VariantRunner {
     r.aten_threads = aten_threads();
     r.mode = mode;
     r.layout = group_ == 0 ? "plain" : (share ? "shared-prefix" : "unshared groups");
-    r.kernels = kernels == Kernels::fused ? "fused" : "reference";
+    r.kernels = kernels.label();
     r.precision = config.train.bf16 ? "bf16" : "fp32";
     r.images_per_step = maker_->images();
     r.prompts_per_step = maker_->rows();
@@ -205,6 +211,9 @@ class VariantRunner {
     sh.backward = train_;
     sh.lora_rank = session_.adapter && !session_.adapter->merged() ? session_.adapter->config().r : 0;
     sh.language_model_trainable = config.trainable.language_model;
+    // fp32 runs causal self-attention in row blocks (the prefix; plain prompts' full sequences).
+    const bool blocks = !config.train.bf16 && kernels.fused(Kernel::causal_blocks);
+    sh.causal_blocks = blocks ? model::causal_blocks(sh.shared_prefix ? sh.prefix : sequence) : 1;
     r.flops = count_step_flops(mc, sh);
     r.cached_features = maker_->cached_features();
     if (r.cached_features) r.flops.vision = 0;  // the tower does not run
@@ -273,7 +282,7 @@ class VariantRunner {
  private:
   const TrainConfig& config_;
   bool train_;
-  Kernels kernels_;
+  KernelSet kernels_;
   int64_t group_ = 0;
   Session session_;
   std::vector<at::Tensor> params_;
@@ -329,6 +338,10 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
   const auto& b = config.bench;
   const int64_t steps = opt.steps > 0 ? opt.steps : b.steps;
   const auto modes = split_modes(opt.mode);
+  // Kernel names first: a typo fails before the peak measurement.
+  std::vector<KernelSet> kernel_sets{KernelSet::all_fused()};
+  if (opt.with_reference_kernels) kernel_sets.push_back(KernelSet::all_reference());
+  for (const auto& name : opt.without_kernels) kernel_sets.push_back(KernelSet::without(kernel_from_name(name)));
   configure_threads(static_cast<int>(config.train.threads), config.train.bf16);
   log_info("bench: measuring the GEMM peak (fp32, bf16) on {} threads", configured_threads());
   const double fp32 = measure_gemm_gflops(at::kFloat, b.peak_seconds);
@@ -345,9 +358,7 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
     variants.emplace_back(mode, opt.share);
     if (opt.with_unshared && opt.share) variants.emplace_back(mode, false);
   }
-  std::vector<Kernels> kernel_sets{Kernels::fused};
-  if (opt.with_reference_kernels) kernel_sets.push_back(Kernels::reference);
-  for (const auto k : kernel_sets) {
+  for (const auto& k : kernel_sets) {
     for (const auto& [mode, share] : variants) {
       runners.push_back(std::make_unique<VariantRunner>(config, opt, mode, share, k));
     }
@@ -367,11 +378,11 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
       const int64_t done = step - b.warmup + 1;
       const auto& r = runners[v]->result();
       log_info("bench step {}/{} ({} {}{}): {:.3f} s ({:.2f} samples/s so far)", done, steps, r.mode, r.layout,
-               r.kernels == "fused" ? "" : ", reference kernels",
+               r.kernels == "fused" ? "" : ", " + kernels_note(r.kernels),
                p.total(), static_cast<double>(done * r.prompts_per_step) / total.total());
     }
   }
-  set_kernels(Kernels::fused);
+  set_kernels(KernelSet::all_fused());
   std::vector<BenchResult> out;
   const double n = static_cast<double>(steps);
   for (size_t v = 0; v < runners.size(); ++v) {
@@ -403,7 +414,7 @@ std::string bench_report(const BenchResult& r) {
           ? fmt::format("shared-prefix ({} image(s) x {} prompts)", r.images_per_step, r.prompts_per_step / std::max<int64_t>(1, r.images_per_step))
           : fmt::format("unshared groups ({} prompts as full sequences, {} images)", r.prompts_per_step, r.images_per_step);
   line(fmt::format("motif bench: mode {} | {} | {}{} | {} threads (ATen ops {}) | {} steps | vision: {}", r.mode, layout,
-                   r.precision, r.kernels == "fused" ? "" : " | reference kernels", r.threads, r.aten_threads, r.steps, r.cached_features ? "cached features (tower skipped)" : "tower on pixels"));
+                   r.precision, r.kernels == "fused" ? "" : " | " + kernels_note(r.kernels), r.threads, r.aten_threads, r.steps, r.cached_features ? "cached features (tower skipped)" : "tower on pixels"));
   line(fmt::format("GEMM peak (measured in this run): fp32 {:.1f} GFLOP/s | bf16 {:.1f} GFLOP/s",
                    r.gemm_fp32_gflops, r.gemm_bf16_gflops));
   line("");
@@ -451,7 +462,7 @@ std::string bench_report(const std::vector<BenchResult>& results) {
     out += "| variant | samples/s | ratio | % of peak |\n| :--- | ---: | ---: | ---: |\n";
     for (const auto& r : results) {
       out += fmt::format("| {} {}{} | {:.2f} | {:.2f}x | {:.1f}% |\n", r.mode, r.layout,
-                         r.kernels == "fused" ? "" : " (reference kernels)", r.samples_per_s,
+                         r.kernels == "fused" ? "" : " (" + kernels_note(r.kernels) + ")", r.samples_per_s,
                          r.samples_per_s / first.samples_per_s, 100 * r.peak_fraction);
     }
     out += "\n";

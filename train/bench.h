@@ -32,6 +32,8 @@ struct BenchOptions {
   bool profile = false;        // also rank the measured steps' operators by self time
   bool with_reference_kernels = false;  // also run every variant on the plain ATen kernels
                                         // (common/kernels.h), interleaved: the fused kernels' gain
+  std::vector<std::string> without_kernels;  // also run every variant with just this kernel on
+                                             // its reference (common/kernels.h names), interleaved
 };
 
 struct PhaseSeconds {
@@ -49,7 +51,7 @@ struct Bf16Deviation {
 
 struct BenchResult {
   std::string mode, layout, precision;  // layout: plain | shared-prefix | unshared groups
-  std::string kernels = "fused";         // fused | reference (common/kernels.h)
+  std::string kernels = "fused";         // KernelSet::label(): fused | reference | without NAME
   int threads = 1;       // OpenBLAS (and oneDNN) threads
   int aten_threads = 1;  // ATen's own ops (common/runtime.h: configure_threads)
   double gemm_fp32_gflops = 0, gemm_bf16_gflops = 0;

@@ -21,9 +21,9 @@ void linear(Tally& t, double m, double in, double out, const StepShape& s, bool 
 
 // One decoder layer over `batch` rows of `tokens` tokens: keys/values for every token; queries,
 // o_proj and the MLP for `queries` tokens per row (all of them, or 1 in the answer-only last
-// layer), scored against `keys` keys. kv_only: the prefix's last layer (keys and values only).
+// layer), `pairs` query-key scores per row. kv_only: the prefix's last layer (keys and values only).
 void decoder_layer(Tally& t, const model::LlamaConfig& c, double batch, double tokens, double queries,
-                   double keys, const StepShape& s, bool kv_only) {
+                   double pairs, const StepShape& s, bool kv_only) {
   const double d = static_cast<double>(c.hidden_size);
   const double kv = static_cast<double>(c.num_key_value_heads * c.head_dim());
   linear(t, batch * tokens, d, kv, s, true);  // k
@@ -36,12 +36,22 @@ void decoder_layer(Tally& t, const model::LlamaConfig& c, double batch, double t
   linear(t, m, d, f, s, true);   // gate
   linear(t, m, d, f, s, true);   // up
   linear(t, m, f, d, s, true);   // down
-  const double attention = 2 * 2 * batch * queries * keys * d;  // QKᵀ and PV over all heads
+  const double attention = 2 * 2 * batch * pairs * d;  // QKᵀ and PV over all heads
   t.fwd += attention;
   if (s.backward) t.bwd += 2 * attention;
 }
 
 }  // namespace
+
+double causal_score_pairs(int64_t t, int64_t blocks) {
+  if (blocks <= 1) return static_cast<double>(t) * static_cast<double>(t);
+  double pairs = 0;
+  for (int64_t i = 0; i < blocks; ++i) {  // rows [t·i/blocks, t·(i+1)/blocks), keys up to the last
+    const int64_t begin = t * i / blocks, end = t * (i + 1) / blocks;
+    pairs += static_cast<double>(end - begin) * static_cast<double>(end);
+  }
+  return pairs;
+}
 
 StepFlops count_step_flops(const model::LlavaConfig& config, const StepShape& s) {
   StepFlops out;
@@ -68,13 +78,15 @@ StepFlops count_step_flops(const model::LlavaConfig& config, const StepShape& s)
     const double r = static_cast<double>(s.rows), lc = static_cast<double>(s.continuation);
     for (int64_t i = 0; i < c.num_hidden_layers; ++i) {
       const bool last = i + 1 == c.num_hidden_layers;
-      decoder_layer(layer, c, g, p, p, p, s, last);
-      decoder_layer(layer, c, r, lc, last ? 1 : lc, p + lc, s, false);
+      decoder_layer(layer, c, g, p, p, causal_score_pairs(s.prefix, s.causal_blocks), s, last);
+      decoder_layer(layer, c, r, lc, last ? 1 : lc, (last ? 1 : lc) * (p + lc), s, false);
     }
   } else {
     const double r = static_cast<double>(s.rows), l = static_cast<double>(s.sequence);
     for (int64_t i = 0; i < c.num_hidden_layers; ++i) {
-      decoder_layer(layer, c, r, l, i + 1 == c.num_hidden_layers ? 1 : l, l, s, false);
+      const bool last = i + 1 == c.num_hidden_layers;  // answer-only: one query against all keys
+      decoder_layer(layer, c, r, l, last ? 1 : l, last ? l : causal_score_pairs(s.sequence, s.causal_blocks), s,
+                    false);
     }
   }
   t.fwd += layer.fwd;

@@ -1,5 +1,6 @@
 // Floating-point operations of one MotIF step, counted from the shapes the code actually runs
-// (padded lengths, full masked score matrices, the prefix's key/value-only last layer, the
+// (padded lengths, full masked score matrices except the key blocks causal_attention skips, the
+// prefix's key/value-only last layer, the
 // answer-only last layer of the prompts: one query row each). Only
 // matrix products are counted (linears, LoRA, attention scores and values, the patch embedding);
 // norms, softmax and element-wise work are left out. One multiply-add = 2 FLOPs.
@@ -26,7 +27,13 @@ struct StepShape {
   bool backward = true;          // training (false: scoring)
   int64_t lora_rank = 0;         // 0: no LoRA; else on every q,k,v,o,gate,up,down
   bool language_model_trainable = false;
+  int64_t causal_blocks = 1;     // causal self-attention (the prefix; plain prompts) in this many
+                                 // row blocks, each scored against the keys up to its last row
 };
+
+// Query-key pairs scored by causal self-attention over t positions in `blocks` row blocks
+// (model/attention.h: causal_attention; 1 block: all t·t).
+double causal_score_pairs(int64_t t, int64_t blocks);
 
 struct StepFlops {
   double vision = 0;     // tower forward

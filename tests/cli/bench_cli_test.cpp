@@ -78,6 +78,28 @@ TEST(BenchCli, ReferenceKernelsRunBesideTheFusedOnes) {
   EXPECT_EQ(counts[0], counts[1]);
 }
 
+// One kernel on its reference beside the fused set; the causal blocks also change the FLOP count
+// (a 264-token prefix runs in 2 row blocks: fewer scores than the full causal matrix).
+TEST(BenchCli, WithoutKernelRunsThatKernelOnItsReference) {
+  const auto r = bench("--mode train --without-kernel causal_blocks --steps 1 --set bench.warmup=0 "
+                       "--set bench.prefix_tokens=200");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("| train shared-prefix (without causal_blocks) | "));
+  EXPECT_THAT(r.out, HasSubstr("| fp32 | without causal_blocks | "));
+  const std::regex flops(R"(\| GFLOP per step \(vision / forward / backward\) \| [0-9.]+ / ([0-9.]+) / ([0-9.]+) \|)");
+  std::vector<std::pair<double, double>> counts;  // (forward, backward)
+  for (auto it = std::sregex_iterator(r.out.begin(), r.out.end(), flops); it != std::sregex_iterator(); ++it) {
+    counts.emplace_back(std::stod((*it)[1]), std::stod((*it)[2]));
+  }
+  ASSERT_EQ(counts.size(), 2u);
+  EXPECT_LT(counts[0].first, counts[1].first);
+  EXPECT_LT(counts[0].second, counts[1].second);
+
+  const auto bad = bench("--without-kernel fused_everything --steps 1");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("unknown kernel 'fused_everything' (known: rms_norm, rope, lora_add"));
+}
+
 TEST(BenchCli, CachedFeaturesSkipTheTower) {
   const auto dir = test::temp_dir("bench_cli_cache");
   const auto m = test::motif_binary();

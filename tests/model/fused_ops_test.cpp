@@ -1,6 +1,7 @@
 // The fused kernels against the reference ATen formulas they replace, bit for bit (forward and
 // backward): rope_rows vs apply_rope(...)·scale; LoRA's in-place add vs base + scaling·B(A(x)).
-// gemm_rows (raw BLAS on strided sub-matrices) against at::mm, to float rounding.
+// gemm_rows (raw BLAS on strided sub-matrices) against at::mm, and causal_attention's row blocks
+// against eager attention, to float rounding.
 // RMSNorm's kernel sums the mean square in another order, so it is held to float rounding.
 #include <gmock/gmock.h>
 #include <torch/torch.h>
@@ -9,7 +10,9 @@
 
 #include "common/blas_gemm.h"
 #include "common/error.h"
+#include "model/attention.h"
 #include "model/linear.h"
+#include "model/llama.h"
 #include "model/norms.h"
 #include "model/rotary.h"
 #include "lora/lora_linear.h"
@@ -138,6 +141,47 @@ TEST(GemmRows, EveryTransposeOnStridedBlocksMatchesMm) {
   float x = 0;
   EXPECT_THROW(gemm_rows(false, false, 2, 2, 2, 1.0f, &x, 1, &x, 2, 0.0f, &x, 2), Error);  // lda 1 < k 2
 }
+
+// Right padding (every row sees key 0) and left padding (the first rows see no key at all: their
+// outputs are meaningless in both, so they get no upstream gradient and are not compared).
+class CausalBlocks : public ::testing::TestWithParam<bool> {};
+
+TEST_P(CausalBlocks, EqualEagerAttentionForwardAndBackward) {
+  const bool left_padding = GetParam();
+  at::manual_seed(3);
+  const int64_t batch = 2, heads = 4, kv_heads = 2, t = 301, d = 16, pad = 23;
+  auto attention_mask = at::ones({batch, t}, at::kLong);
+  if (left_padding) attention_mask[1].narrow(0, 0, pad).zero_();
+  else attention_mask[1].narrow(0, t - pad, pad).zero_();
+  const auto mask = causal_mask(attention_mask, 0, at::kFloat);  // (B, 1, T, T)
+  // The projections' (B, T, H, d) layout seen as (B, H, T, d), as the attention gets it.
+  auto q = at::randn({batch, t, heads, d}).requires_grad_(true);
+  auto k = at::randn({batch, t, kv_heads, d}).requires_grad_(true);
+  auto v = at::randn({batch, t, kv_heads, d}).requires_grad_(true);
+  auto upstream = at::randn({batch, t, heads * d});
+  auto valid_rows = at::ones({batch, t, 1});
+  if (left_padding) valid_rows[1].narrow(0, 0, pad).zero_();
+  upstream.mul_(valid_rows);
+  const auto ref = eager_attention(q.transpose(1, 2), k.transpose(1, 2), v.transpose(1, 2), mask);
+  const auto ref_grads = torch::autograd::grad({ref}, {q, k, v}, {upstream});
+  for (const int64_t blocks : {2, 3, 7}) {
+    const auto out = causal_attention(q.transpose(1, 2), k.transpose(1, 2), v.transpose(1, 2), mask, blocks);
+    ASSERT_NE(out.grad_fn(), nullptr);
+    EXPECT_THAT(out.grad_fn()->name(), ::testing::HasSubstr("CausalBlockAttentionFunction"));
+    const std::string what = fmt::format("blocks {} {} padding", blocks, left_padding ? "left" : "right");
+    EXPECT_TRUE(test::all_close(what + " out", out * valid_rows, ref * valid_rows, 1e-5));
+    const auto grads = torch::autograd::grad({out}, {q, k, v}, {upstream});
+    EXPECT_TRUE(test::all_close(what + " dq", grads[0], ref_grads[0], 2e-5));
+    EXPECT_TRUE(test::all_close(what + " dk", grads[1], ref_grads[1], 2e-5));
+    EXPECT_TRUE(test::all_close(what + " dv", grads[2], ref_grads[2], 2e-5));
+  }
+  EXPECT_EQ(causal_blocks(100), 1);
+  EXPECT_EQ(causal_blocks(635), 4);
+  EXPECT_EQ(causal_blocks(5000), 8);
+}
+
+INSTANTIATE_TEST_SUITE_P(Padding, CausalBlocks, ::testing::Values(false, true),
+                         [](const auto& info) { return info.param ? "Left" : "Right"; });
 
 }  // namespace
 }  // namespace motif::model

@@ -41,6 +41,28 @@ TEST(StepFlops, PlainForwardCountsTheAnswerOnlyLastLayer) {
   EXPECT_GT(got.vision, 0.0);
 }
 
+TEST(StepFlops, CausalBlocksCountOnlyTheScoredKeyBlocks) {
+  EXPECT_DOUBLE_EQ(causal_score_pairs(40, 1), 1600.0);
+  EXPECT_DOUBLE_EQ(causal_score_pairs(8, 2), 4 * 4 + 4 * 8);
+  EXPECT_DOUBLE_EQ(causal_score_pairs(10, 3), 3 * 3 + 3 * 6 + 4 * 10);  // rows [0,3) [3,6) [6,10)
+  const auto c = tiny();
+  StepShape full;
+  full.images = 2;
+  full.rows = 2;
+  full.sequence = 40;
+  full.backward = true;
+  StepShape blocked = full;
+  blocked.causal_blocks = 4;
+  const auto a = count_step_flops(c, full), b = count_step_flops(c, blocked);
+  // Every layer but the answer-only last one scores 40·40 - pairs(40, 4) fewer query-key pairs.
+  const double d = static_cast<double>(c.text.hidden_size);
+  const double skipped = (1600.0 - causal_score_pairs(40, 4)) * 2 * 2 * 2 * d *
+                         static_cast<double>(c.text.num_hidden_layers - 1);
+  EXPECT_DOUBLE_EQ(a.forward - b.forward, skipped);
+  EXPECT_DOUBLE_EQ(a.backward - b.backward, 2 * skipped);
+  EXPECT_EQ(a.vision, b.vision);
+}
+
 TEST(StepFlops, SharedPrefixCountsPrefixOnceAndLessThanUnshared) {
   const auto c = tiny();
   StepShape shared;
