@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "common/error.h"
+#include "common/kernels.h"
 
 namespace motif {
 namespace {
@@ -12,10 +13,18 @@ namespace {
 using Sgemm = void (*)(const char* transa, const char* transb, const int* m, const int* n, const int* k,
                        const float* alpha, const float* a, const int* lda, const float* b, const int* ldb,
                        const float* beta, float* c, const int* ldc);
+// oneDNN's C API (dnnl.h, v2): row-major, dnnl_dim_t = int64_t, returns dnnl_status_t (0: success).
+using DnnlSgemm = int (*)(char transa, char transb, int64_t m, int64_t n, int64_t k, float alpha, const float* a,
+                          int64_t lda, const float* b, int64_t ldb, float beta, float* c, int64_t ldc);
 
-Sgemm sgemm() {
+Sgemm blas_sgemm() {
   static const Sgemm f = reinterpret_cast<Sgemm>(::dlsym(RTLD_DEFAULT, "sgemm_"));
   MOTIF_CHECK(f != nullptr, "BLAS: sgemm_ is not loaded in this process (LibTorch links it through libblas.so.3)");
+  return f;
+}
+
+DnnlSgemm dnnl_sgemm() {
+  static const DnnlSgemm f = reinterpret_cast<DnnlSgemm>(::dlsym(RTLD_DEFAULT, "dnnl_sgemm"));
   return f;
 }
 
@@ -26,18 +35,27 @@ int blas_int(int64_t v, const char* what) {
 
 }  // namespace
 
+bool onednn_sgemm_loaded() { return dnnl_sgemm() != nullptr; }
+
+bool onednn_sgemm() { return onednn_sgemm_loaded() && fused(Kernel::onednn_gemm); }
+
 void gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, float alpha, const float* a,
                int64_t lda, const float* b, int64_t ldb, float beta, float* c, int64_t ldc) {
   if (m == 0 || n == 0) return;
-  // Row-major C = op(A)·op(B) is column-major Cᵀ = op(B)ᵀ·op(A)ᵀ, and a row-major matrix is its
-  // transpose in column-major: so B comes first, each with its own flag.
-  const int mi = blas_int(m, "m"), ni = blas_int(n, "n"), ki = blas_int(k, "k");
-  const int la = blas_int(lda, "lda"), lb = blas_int(ldb, "ldb"), lc = blas_int(ldc, "ldc");
   MOTIF_CHECK(k > 0, "gemm_rows: empty inner dimension");
   MOTIF_CHECK(ldc >= n && lda >= (trans_a ? m : k) && ldb >= (trans_b ? k : n),
               "gemm_rows: row strides {}/{}/{} too small for [{}, {}]·[{}, {}]", lda, ldb, ldc, m, k, k, n);
   const char ta = trans_a ? 'T' : 'N', tb = trans_b ? 'T' : 'N';
-  sgemm()(&tb, &ta, &ni, &mi, &ki, &alpha, b, &lb, a, &la, &beta, c, &lc);
+  if (onednn_sgemm()) {
+    const int status = dnnl_sgemm()(ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
+    MOTIF_CHECK(status == 0, "oneDNN: dnnl_sgemm failed (status {}) on [{}, {}]·[{}, {}]", status, m, k, k, n);
+    return;
+  }
+  // Row-major C = op(A)·op(B) is column-major Cᵀ = op(B)ᵀ·op(A)ᵀ, and a row-major matrix is its
+  // transpose in column-major: so B comes first, each with its own flag.
+  const int mi = blas_int(m, "m"), ni = blas_int(n, "n"), ki = blas_int(k, "k");
+  const int la = blas_int(lda, "lda"), lb = blas_int(ldb, "ldb"), lc = blas_int(ldc, "ldc");
+  blas_sgemm()(&tb, &ta, &ni, &mi, &ki, &alpha, b, &lb, a, &la, &beta, c, &lc);
 }
 
 }  // namespace motif

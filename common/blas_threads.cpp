@@ -23,7 +23,36 @@ const OpenBlas& openblas() {
   return lib;
 }
 
+struct OpenMp {
+  void (*set_threads)(int) = nullptr;
+  int (*get_threads)() = nullptr;
+};
+
+const OpenMp& openmp() {
+  static const OpenMp lib = [] {
+    OpenMp l;
+    l.set_threads = reinterpret_cast<void (*)(int)>(::dlsym(RTLD_DEFAULT, "omp_set_num_threads"));
+    l.get_threads = reinterpret_cast<int (*)()>(::dlsym(RTLD_DEFAULT, "omp_get_max_threads"));
+    if (l.set_threads == nullptr || l.get_threads == nullptr) l = {};
+    return l;
+  }();
+  return lib;
+}
+
 }  // namespace
+
+OpenMpThreads::OpenMpThreads(int threads) {
+  const auto& lib = openmp();
+  if (lib.set_threads == nullptr || threads <= 0) return;
+  const int current = lib.get_threads();
+  if (current == threads) return;
+  lib.set_threads(threads);
+  previous_ = current;
+}
+
+OpenMpThreads::~OpenMpThreads() {
+  if (previous_ > 0) openmp().set_threads(previous_);
+}
 
 OpenBlasThreading openblas_threading() {
   const auto& lib = openblas();

@@ -30,9 +30,30 @@ class BlasThreads {
   int previous_ = 0;  // 0: nothing to restore
 };
 
-// The scope for GEMMs too small to gain from a second thread (not with the reference kernels).
-struct SmallGemmScope : BlasThreads {
-  SmallGemmScope() : BlasThreads(fused(Kernel::small_gemm_threads) ? 1 : 0) {}
+// OpenMP's thread count for a scope (the calling thread's; oneDNN's GEMMs follow it), restored after.
+class OpenMpThreads {
+ public:
+  explicit OpenMpThreads(int threads);  // no-op without libgomp, for threads <= 0, or when already there
+  ~OpenMpThreads();
+  OpenMpThreads(const OpenMpThreads&) = delete;
+  OpenMpThreads& operator=(const OpenMpThreads&) = delete;
+
+ private:
+  int previous_ = 0;
+};
+
+// The scope for GEMMs too small to gain from a second thread — the per-prompt attention blocks,
+// 90x64x90 — on OpenBLAS and oneDNN alike (not with the reference kernels).
+struct SmallGemmScope {
+  SmallGemmScope() : blas(fused(Kernel::small_gemm_threads) ? 1 : 0), omp(fused(Kernel::small_gemm_threads) ? 1 : 0) {}
+  BlasThreads blas;
+  OpenMpThreads omp;
+};
+
+// Skinny GEMMs (LoRA's rank-r products): OpenBLAS halves them on two threads, oneDNN does not
+// ([990,512]·[512,8]: OpenBLAS 58 GFLOP/s on one thread, 30 on two; oneDNN 73 on one, 133 on two).
+struct SkinnyGemmScope : BlasThreads {
+  SkinnyGemmScope() : BlasThreads(fused(Kernel::small_gemm_threads) ? 1 : 0) {}
 };
 
 }  // namespace motif

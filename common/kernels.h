@@ -16,7 +16,8 @@ enum class Kernel {
   lora_add,            // lora/lora_linear.cpp: the branch accumulated into the base output
   grouped_attention,   // model/attention.cpp: shared-prefix groups' attention as one Function
   causal_blocks,       // model/attention.cpp: causal self-attention skipping masked key blocks
-  small_gemm_threads,  // common/blas_threads.h: small GEMMs on one OpenBLAS thread
+  small_gemm_threads,  // common/blas_threads.h: small GEMMs on one thread
+  onednn_gemm,         // common/blas_gemm.h, common/fp32_gemm.h: fp32 products on oneDNN (else at::mm / BLAS)
   count
 };
 
@@ -38,6 +39,18 @@ struct KernelSet {
 void set_kernels(const KernelSet& k);
 const KernelSet& kernels();
 inline bool fused(Kernel k) { return kernels().fused(k); }
+
+// The kernel set for a scope (tests, bench variants), restored after.
+class ScopedKernels {
+ public:
+  explicit ScopedKernels(const KernelSet& k) : previous_(kernels()) { set_kernels(k); }
+  ~ScopedKernels() { set_kernels(previous_); }
+  ScopedKernels(const ScopedKernels&) = delete;
+  ScopedKernels& operator=(const ScopedKernels&) = delete;
+
+ private:
+  KernelSet previous_;
+};
 
 const char* kernel_name(Kernel k);
 std::vector<std::string> kernel_names();

@@ -7,6 +7,7 @@
 #include <string>
 #include <thread>
 
+#include "common/blas_gemm.h"
 #include "common/blas_threads.h"
 
 namespace motif {
@@ -26,6 +27,7 @@ void configure_threads(int threads, bool onednn_gemms) {
   // and runs its own pool; its OpenMP build follows omp_set_num_threads (so it keeps ATen's count).
   set_openblas_threads(threads);
   const bool own_pool = openblas_threading() == OpenBlasThreading::pthreads;
+  onednn_gemms = onednn_gemms || onednn_sgemm();  // fp32 products on oneDNN (common/fp32_gemm.h)
   const int aten = own_pool && !onednn_gemms ? 1 : threads;
   if (at::get_num_threads() != aten) at::set_num_threads(aten);
   g_threads = threads;

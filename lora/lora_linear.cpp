@@ -6,6 +6,7 @@
 
 #include "common/error.h"
 #include "common/blas_threads.h"
+#include "common/fp32_gemm.h"
 #include "common/kernels.h"
 
 namespace motif::lora {
@@ -14,16 +15,16 @@ namespace {
 using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
 
-// y [N, out] += s · (x [N, in] · Aᵀ) · Bᵀ in place, every GEMM (all skinny: one side is r) on one
-// BLAS thread. Backward is autograd's own mm/addmm backward for these layouts (torch 1.13
+// y [N, out] += s · (x [N, in] · Aᵀ) · Bᵀ in place, every GEMM skinny (one side is r): on one
+// OpenBLAS thread, or on oneDNN (common/fp32_gemm.h). Backward is autograd's own mm/addmm backward for these layouts (torch 1.13
 // mm_mat1_backward / mm_mat2_backward: A and B enter transposed, so their gradients are computed
 // as gradᵀ·input), so the numbers are those of the plain ATen graph.
 struct LoraAddFunction : public torch::autograd::Function<LoraAddFunction> {
   static at::Tensor forward(AutogradContext* ctx, at::Tensor y, const at::Tensor& x, const at::Tensor& a,
                             const at::Tensor& b, double scaling) {
-    SmallGemmScope small;
-    auto xa = at::mm(x, a.t());                          // [N, r]
-    y.addmm_(xa, b.t(), /*beta=*/1.0, /*alpha=*/scaling);  // [N, r]·[r, out]
+    SkinnyGemmScope skinny;
+    auto xa = fp32_mm(x, a.t());                                                   // [N, r]
+    fp32_mm_out(y, xa, b.t(), static_cast<float>(scaling), /*beta=*/1.0f);         // += s·[N, r]·[r, out]
     ctx->mark_dirty({y});
     ctx->save_for_backward({x, a, b, xa});
     ctx->saved_data["scaling"] = scaling;
@@ -35,13 +36,13 @@ struct LoraAddFunction : public torch::autograd::Function<LoraAddFunction> {
     const auto &x = saved[0], &a = saved[1], &b = saved[2], &xa = saved[3];
     const double scaling = ctx->saved_data["scaling"].toDouble();
     const auto& dy = grads[0];                           // [N, out]
-    SmallGemmScope small;
+    SkinnyGemmScope skinny;
     at::Tensor dx, da, db;
-    if (ctx->needs_input_grad(3)) db = dy.t().mm(xa) * scaling;        // [out, r]
+    if (ctx->needs_input_grad(3)) db = fp32_mm(dy.t(), xa) * scaling;       // [out, r]
     if (ctx->needs_input_grad(1) || ctx->needs_input_grad(2)) {
-      const auto dxa = dy.mm(b) * scaling;                             // [N, r]
-      if (ctx->needs_input_grad(2)) da = dxa.t().mm(x);                // [r, in]
-      if (ctx->needs_input_grad(1)) dx = dxa.mm(a);                    // [N, in]
+      const auto dxa = fp32_mm(dy, b) * scaling;                            // [N, r]
+      if (ctx->needs_input_grad(2)) da = fp32_mm(dxa.t(), x);               // [r, in]
+      if (ctx->needs_input_grad(1)) dx = fp32_mm(dxa, a);                   // [N, in]
     }
     return {dy, dx, da, db, at::Tensor()};
   }

@@ -7,6 +7,7 @@
 #include "common/error.h"
 #include "common/blas_gemm.h"
 #include "common/blas_threads.h"
+#include "common/fp32_gemm.h"
 #include "common/kernels.h"
 #include "model/module_util.h"
 
@@ -102,7 +103,7 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
     for (int64_t g = 0; g < m.groups; ++g) {
       for (int64_t hk = 0; hk < m.kv_heads; ++hk) {
         auto out = rows_of(probs, m, g, hk, 0, m.p);
-        at::mm_out(out, rows_of(qg, m, g, hk, 0, m.d), prefix_k[g][hk].t());  // (rep·K·T, d)·(d, P)
+        fp32_mm_out(out, rows_of(qg, m, g, hk, 0, m.d), prefix_k[g][hk].t());  // (rep·K·T, d)·(d, P)
       }
     }
     const Matrices Q(qg, "q"), K(own_k, "own_k"), V(own_v, "own_v"), P(probs, "scores");
@@ -123,7 +124,7 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
     for (int64_t g = 0; g < m.groups; ++g) {
       for (int64_t hk = 0; hk < m.kv_heads; ++hk) {
         auto o = rows_of(out, m, g, hk, 0, m.d);
-        at::mm_out(o, rows_of(probs, m, g, hk, 0, m.p), prefix_v[g][hk]);  // (rep·K·T, P)·(P, d)
+        fp32_mm_out(o, rows_of(probs, m, g, hk, 0, m.p), prefix_v[g][hk]);  // (rep·K·T, P)·(P, d)
       }
     }
     {
@@ -155,9 +156,9 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
       for (int64_t hk = 0; hk < m.kv_heads; ++hk) {
         const auto dout_rows = rows_of(dout, m, g, hk, 0, m.d);
         auto dp = rows_of(dprobs, m, g, hk, 0, m.p);
-        at::mm_out(dp, dout_rows, prefix_v[g][hk].t());                       // (rep·K·T, d)·(d, P)
+        fp32_mm_out(dp, dout_rows, prefix_v[g][hk].t());                       // (rep·K·T, d)·(d, P)
         auto dv = dprefix_v[g][hk];
-        at::mm_out(dv, rows_of(probs, m, g, hk, 0, m.p).t(), dout_rows);       // (P, rep·K·T)·(rep·K·T, d)
+        fp32_mm_out(dv, rows_of(probs, m, g, hk, 0, m.p).t(), dout_rows);       // (P, rep·K·T)·(rep·K·T, d)
       }
     }
     const Matrices Q(qg, "q"), K(own_k, "own_k"), V(own_v, "own_v"), P(probs, "probs"), dO(dout, "dout"),
@@ -178,9 +179,9 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
       for (int64_t hk = 0; hk < m.kv_heads; ++hk) {
         const auto ds = rows_of(dprobs, m, g, hk, 0, m.p);
         auto dq = rows_of(dqg, m, g, hk, 0, m.d);
-        at::mm_out(dq, ds, prefix_k[g][hk]);                                    // (rep·K·T, P)·(P, d)
+        fp32_mm_out(dq, ds, prefix_k[g][hk]);                                    // (rep·K·T, P)·(P, d)
         auto dk = dprefix_k[g][hk];
-        at::mm_out(dk, ds.t(), rows_of(qg, m, g, hk, 0, m.d));                  // (P, rep·K·T)·(rep·K·T, d)
+        fp32_mm_out(dk, ds.t(), rows_of(qg, m, g, hk, 0, m.d));                  // (P, rep·K·T)·(rep·K·T, d)
       }
     }
     {

@@ -221,6 +221,7 @@ class VariantRunner {
 
   PhaseSeconds step(StepProbe* probe = nullptr) {
     set_kernels(kernels_);
+    configure_threads(0, config_.train.bf16);  // the thread policy follows the kernels (oneDNN or not)
     auto& model = session_.model;
     const auto& sh = result_.shape;
     PhaseSeconds p;
@@ -344,8 +345,9 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
   for (const auto& name : opt.without_kernels) kernel_sets.push_back(KernelSet::without(kernel_from_name(name)));
   configure_threads(static_cast<int>(config.train.threads), config.train.bf16);
   log_info("bench: measuring the GEMM peak (fp32, bf16) on {} threads", configured_threads());
-  const double fp32 = measure_gemm_gflops(at::kFloat, b.peak_seconds);
-  const double bf16 = measure_gemm_gflops(at::kBFloat16, b.peak_seconds);
+  const auto fp32_peak = measure_gemm_peak(at::kFloat, b.peak_seconds);
+  const double fp32 = fp32_peak.gflops;
+  const double bf16 = measure_gemm_peak(at::kBFloat16, b.peak_seconds).gflops;
 
   std::optional<Bf16Deviation> deviation;
   if (config.train.bf16) {
@@ -389,6 +391,8 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
     auto r = runners[v]->result();
     const auto& total = totals[v];
     r.gemm_fp32_gflops = fp32;
+    r.gemm_fp32_blas_gflops = fp32_peak.blas_gflops;
+    r.gemm_fp32_onednn_gflops = fp32_peak.onednn_gflops;
     r.gemm_bf16_gflops = bf16;
     r.steps = steps;
     r.seconds = {total.data / n, total.vision / n, total.forward / n, total.backward / n, total.optimizer / n};
@@ -415,8 +419,12 @@ std::string bench_report(const BenchResult& r) {
           : fmt::format("unshared groups ({} prompts as full sequences, {} images)", r.prompts_per_step, r.images_per_step);
   line(fmt::format("motif bench: mode {} | {} | {}{} | {} threads (ATen ops {}) | {} steps | vision: {}", r.mode, layout,
                    r.precision, r.kernels == "fused" ? "" : " | " + kernels_note(r.kernels), r.threads, r.aten_threads, r.steps, r.cached_features ? "cached features (tower skipped)" : "tower on pixels"));
-  line(fmt::format("GEMM peak (measured in this run): fp32 {:.1f} GFLOP/s | bf16 {:.1f} GFLOP/s",
-                   r.gemm_fp32_gflops, r.gemm_bf16_gflops));
+  const std::string fp32_engines =
+      r.gemm_fp32_onednn_gflops > 0
+          ? fmt::format(" (oneDNN {:.1f}, at::mm/BLAS {:.1f})", r.gemm_fp32_onednn_gflops, r.gemm_fp32_blas_gflops)
+          : "";
+  line(fmt::format("GEMM peak (measured in this run): fp32 {:.1f} GFLOP/s{} | bf16 {:.1f} GFLOP/s", r.gemm_fp32_gflops,
+                   fp32_engines, r.gemm_bf16_gflops));
   line("");
   line("| metric | value |");
   line("| :--- | ---: |");

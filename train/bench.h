@@ -54,7 +54,8 @@ struct BenchResult {
   std::string kernels = "fused";         // KernelSet::label(): fused | reference | without NAME
   int threads = 1;       // OpenBLAS (and oneDNN) threads
   int aten_threads = 1;  // ATen's own ops (common/runtime.h: configure_threads)
-  double gemm_fp32_gflops = 0, gemm_bf16_gflops = 0;
+  double gemm_fp32_gflops = 0, gemm_bf16_gflops = 0;  // the peaks steps are held to (best engine)
+  double gemm_fp32_blas_gflops = 0, gemm_fp32_onednn_gflops = 0;  // fp32 per engine (0: not loaded)
   int64_t steps = 0, prompts_per_step = 0, tokens_per_step = 0, images_per_step = 0;
   StepShape shape;
   StepFlops flops;       // per step

@@ -4,33 +4,57 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
+#include <optional>
 
+#include "common/blas_gemm.h"
+#include "common/blas_threads.h"
+#include "common/fp32_gemm.h"
 #include "common/runtime.h"
 
 namespace motif::train {
+namespace {
 
-double measure_gemm_gflops(c10::ScalarType dtype, double seconds_per_size) {
+// Best GFLOP/s of product(c, a, b) on n x n matrices over a window per size.
+double best_rate(c10::ScalarType dtype, double seconds_per_size,
+                 const std::function<void(at::Tensor&, const at::Tensor&, const at::Tensor&)>& product) {
   using Clock = std::chrono::steady_clock;
-  at::NoGradGuard no_grad;
-  // bf16 GEMMs run on oneDNN in ATen's pool: measure them with every thread, as a bf16 run has.
-  const int aten = at::get_num_threads();
-  if (dtype != at::kFloat) at::set_num_threads(configured_threads());
   double best = 0.0;
   for (const int64_t n : {1024, 2048}) {
     auto a = at::randn({n, n}).to(dtype), b = at::randn({n, n}).to(dtype);
     auto c = at::empty({n, n}, a.options());
-    at::mm_out(c, a, b);  // warm-up (packing buffers, thread pool)
+    product(c, a, b);  // warm-up (packing buffers, thread pool, JIT)
     const double flops = 2.0 * static_cast<double>(n) * static_cast<double>(n) * static_cast<double>(n);
     const auto end = Clock::now() + std::chrono::duration<double>(seconds_per_size);
     while (Clock::now() < end) {
       const auto t0 = Clock::now();
-      at::mm_out(c, a, b);
+      product(c, a, b);
       const double s = std::chrono::duration<double>(Clock::now() - t0).count();
       best = std::max(best, flops / s / 1e9);
     }
   }
-  if (at::get_num_threads() != aten) at::set_num_threads(aten);
   return best;
+}
+
+}  // namespace
+
+GemmPeak measure_gemm_peak(c10::ScalarType dtype, double seconds_per_size) {
+  at::NoGradGuard no_grad;
+  GemmPeak peak;
+  {
+    // bf16 GEMMs run on oneDNN in ATen's pool: measure them with every thread, as a bf16 run has.
+    std::optional<OpenMpThreads> all;
+    if (dtype != at::kFloat) all.emplace(configured_threads());
+    peak.blas_gflops = best_rate(dtype, seconds_per_size,
+                                 [](at::Tensor& c, const at::Tensor& a, const at::Tensor& b) { at::mm_out(c, a, b); });
+  }
+  if (dtype == at::kFloat && onednn_sgemm()) {
+    OpenMpThreads all(configured_threads());  // as fp32 runs on oneDNN have it (common/runtime.h)
+    peak.onednn_gflops = best_rate(dtype, seconds_per_size,
+                                   [](at::Tensor& c, const at::Tensor& a, const at::Tensor& b) { fp32_mm_out(c, a, b); });
+  }
+  peak.gflops = std::max(peak.blas_gflops, peak.onednn_gflops);
+  return peak;
 }
 
 }  // namespace motif::train

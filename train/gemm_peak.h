@@ -1,13 +1,19 @@
 // This machine's matrix-multiply rate, measured in-process (so a benchmark compares its step
 // against the peak of the same run, threads and load): the best of several timed windows of
-// square at::mm into a preallocated output.
+// square products into a preallocated output, on every GEMM engine the step may use.
 #pragma once
 
 #include <c10/core/ScalarType.h>
 
 namespace motif::train {
 
-// GFLOP/s of fp32 or bf16 GEMM, the best over sizes 1024 and 2048.
-double measure_gemm_gflops(c10::ScalarType dtype, double seconds_per_size = 0.6);
+struct GemmPeak {
+  double gflops = 0;          // the best engine: what a step at this precision is held to
+  double blas_gflops = 0;     // at::mm (the system BLAS for fp32, oneDNN for bf16)
+  double onednn_gflops = 0;   // fp32 only: common/fp32_gemm.h on oneDNN (0 when not loaded)
+};
+
+// fp32 or bf16 GEMM, the best over sizes 1024 and 2048.
+GemmPeak measure_gemm_peak(c10::ScalarType dtype, double seconds_per_size = 0.6);
 
 }  // namespace motif::train

@@ -10,6 +10,8 @@
 
 #include "common/blas_gemm.h"
 #include "common/error.h"
+#include "common/fp32_gemm.h"
+#include "common/kernels.h"
 #include "model/attention.h"
 #include "model/linear.h"
 #include "model/llama.h"
@@ -55,7 +57,10 @@ INSTANTIATE_TEST_SUITE_P(Shapes, RopeRows,
                          ::testing::Values(RopeCase{2, 7, 4, 16, 0.25}, RopeCase{1, 90, 8, 64, 0.125},
                                            RopeCase{3, 5, 2, 8, 1.0}, RopeCase{1, 1, 4, 64, 1.0 / std::sqrt(48.0)}));
 
+// Bit for bit on one GEMM engine: the BLAS at::linear uses (oneDNN rounds its sums differently;
+// LoraAdd.OnOneDnnMatchesTheAtenGraph holds that path to float rounding).
 TEST(LoraAdd, EqualsBasePlusScaledBranchBitForBit) {
+  ScopedKernels blas(KernelSet::without(Kernel::onednn_gemm));
   at::manual_seed(5);
   Linear lin(48, 40, false, at::TensorOptions().dtype(at::kFloat));
   {
@@ -140,6 +145,68 @@ TEST(GemmRows, EveryTransposeOnStridedBlocksMatchesMm) {
   }
   float x = 0;
   EXPECT_THROW(gemm_rows(false, false, 2, 2, 2, 1.0f, &x, 1, &x, 2, 0.0f, &x, 2), Error);  // lda 1 < k 2
+}
+
+// The fp32 products on oneDNN (Linear with bias, LoRA's branch) against the plain ATen graph on
+// the BLAS, forward and backward, to float rounding.
+TEST(LoraAdd, OnOneDnnMatchesTheAtenGraph) {
+  if (!onednn_sgemm_loaded()) GTEST_SKIP() << "dnnl_sgemm is not loaded in this process";
+  at::manual_seed(8);
+  Linear lin(96, 80, true, at::TensorOptions().dtype(at::kFloat));
+  {
+    at::NoGradGuard no_grad;
+    lin->weight.normal_(0.0, 0.1);
+    lin->bias.normal_();
+  }
+  lin->weight.requires_grad_(true);  // dW and db too (the projector's and an unfrozen LLM's case)
+  lin->bias.requires_grad_(true);
+  auto delta = std::make_shared<lora::LoraDelta>(*lin, 8, 2.0, 0.0, 3);
+  {
+    at::NoGradGuard no_grad;
+    delta->lora_B().normal_(0.0, 0.1);
+  }
+  lin->set_delta(delta);
+  auto x = at::randn({3, 70, 96}).requires_grad_(true);
+  auto x_ref = x.detach().clone().requires_grad_(true);
+  ASSERT_TRUE(onednn_sgemm());
+  auto y = lin->forward(x);
+  ASSERT_FALSE(y.grad_fn()->next_edges().empty());  // y is a view of the 2-D product
+  EXPECT_THAT(y.grad_fn()->next_edges()[0].function->name(), ::testing::HasSubstr("LoraAddFunction"));
+  at::Tensor ref;
+  {
+    ScopedKernels aten(KernelSet::all_reference());
+    ref = at::linear(x_ref, lin->weight, lin->bias) + delta->forward(x_ref);
+  }
+  EXPECT_TRUE(test::all_close("linear+lora y", y, ref, 1e-5));
+  auto g = at::randn(ref.sizes());
+  const std::vector<at::Tensor> wrt = {lin->weight, lin->bias, delta->lora_A(), delta->lora_B()};
+  auto inputs = wrt, inputs_ref = wrt;
+  inputs.insert(inputs.begin(), x);
+  inputs_ref.insert(inputs_ref.begin(), x_ref);
+  const auto grads = torch::autograd::grad({y}, inputs, {g});
+  std::vector<at::Tensor> grads_ref;
+  {
+    ScopedKernels aten(KernelSet::all_reference());
+    grads_ref = torch::autograd::grad({ref}, inputs_ref, {g});
+  }
+  const char* names[] = {"dx", "dW", "db", "dA", "dB"};
+  for (size_t i = 0; i < grads.size(); ++i) EXPECT_TRUE(test::rel_close(names[i], grads[i], grads_ref[i], 1e-5));
+  // Not trivially equal: oneDNN's sums round differently from the BLAS's somewhere.
+  EXPECT_FALSE(torch::equal(y, ref) && torch::equal(grads[0], grads_ref[0]) && torch::equal(grads[2], grads_ref[2]));
+}
+
+TEST(Fp32Gemm, StridedOperandsAndOutputBlocksMatchMm) {
+  at::manual_seed(9);
+  auto a = at::randn({40, 30}), b = at::randn({50, 30}).t();  // b: a transposed view
+  auto wide = at::randn({40, 60});
+  auto out = wide.narrow(1, 5, 50);                            // a block of a wider matrix
+  const auto before = wide.clone();
+  fp32_mm_out(out, a, b, 0.5f, 1.0f);
+  EXPECT_TRUE(test::all_close("block", out, before.narrow(1, 5, 50) + a.mm(b) * 0.5, 1e-5));
+  EXPECT_TRUE(torch::equal(wide.narrow(1, 0, 5), before.narrow(1, 0, 5)));
+  auto odd = at::randn({30, 8, 40}).select(1, 2).t();          // neither rows nor columns contiguous
+  EXPECT_TRUE(test::all_close("copied operand", fp32_mm(odd, at::eye(30)), odd, 1e-6));
+  EXPECT_THROW(fp32_mm(a, a), Error);                          // [40, 30]·[40, 30]
 }
 
 // Right padding (every row sees key 0) and left padding (the first rows see no key at all: their

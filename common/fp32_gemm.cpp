@@ -1,0 +1,70 @@
+#include "common/fp32_gemm.h"
+
+#include <ATen/ATen.h>
+#include <fmt/ranges.h>
+
+#include "common/blas_gemm.h"
+#include "common/error.h"
+
+namespace motif {
+namespace {
+
+// A matrix as gemm_rows takes it: row-major storage of x or of xᵀ.
+struct Operand {
+  const float* data;
+  int64_t ld;
+  bool trans;
+  at::Tensor copy;  // keeps a contiguous copy alive when x had neither layout
+};
+
+Operand operand(const at::Tensor& x) {
+  const int64_t rows = x.size(0), cols = x.size(1);
+  if (x.stride(1) == 1 || cols == 1) {  // rows contiguous
+    const int64_t ld = rows > 1 ? x.stride(0) : cols;
+    if (ld >= cols && ld > 0) return {x.data_ptr<float>(), ld, false, {}};
+  }
+  if (x.stride(0) == 1 || rows == 1) {  // columns contiguous: xᵀ is row-major
+    const int64_t ld = cols > 1 ? x.stride(1) : rows;
+    if (ld >= rows && ld > 0) return {x.data_ptr<float>(), ld, true, {}};
+  }
+  auto c = x.contiguous();
+  return {c.data_ptr<float>(), cols, false, c};
+}
+
+bool on_gemm_rows(const at::Tensor& a, const at::Tensor& b) {
+  return onednn_sgemm() && a.scalar_type() == at::kFloat && b.scalar_type() == at::kFloat && a.size(1) > 0;
+}
+
+void check_2d(const at::Tensor& a, const at::Tensor& b) {
+  MOTIF_CHECK(a.dim() == 2 && b.dim() == 2 && a.size(1) == b.size(0), "fp32_mm: cannot multiply [{}] by [{}]",
+              fmt::join(a.sizes(), ", "), fmt::join(b.sizes(), ", "));
+}
+
+}  // namespace
+
+at::Tensor fp32_mm(const at::Tensor& a, const at::Tensor& b, float alpha) {
+  check_2d(a, b);
+  if (!on_gemm_rows(a, b)) return alpha == 1.0f ? at::mm(a, b) : at::mm(a, b).mul_(alpha);
+  auto out = at::empty({a.size(0), b.size(1)}, a.options());
+  fp32_mm_out(out, a, b, alpha, 0.0f);
+  return out;
+}
+
+void fp32_mm_out(const at::Tensor& out, const at::Tensor& a, const at::Tensor& b, float alpha, float beta) {
+  check_2d(a, b);
+  MOTIF_CHECK(out.dim() == 2 && out.size(0) == a.size(0) && out.size(1) == b.size(1), "fp32_mm_out: out [{}] for [{}]·[{}]",
+              fmt::join(out.sizes(), ", "), fmt::join(a.sizes(), ", "), fmt::join(b.sizes(), ", "));
+  if (!on_gemm_rows(a, b) || out.scalar_type() != at::kFloat) {
+    auto o = out;  // addmm_ writes through the view
+    o.addmm_(a, b, beta, alpha);
+    return;
+  }
+  MOTIF_CHECK(out.stride(1) == 1 || out.size(1) == 1, "fp32_mm_out: out needs contiguous rows (strides [{}])",
+              fmt::join(out.strides(), ", "));
+  const auto A = operand(a), B = operand(b);
+  const int64_t ldc = out.size(0) > 1 ? out.stride(0) : out.size(1);
+  gemm_rows(A.trans, B.trans, a.size(0), b.size(1), a.size(1), alpha, A.data, A.ld, B.data, B.ld, beta,
+            out.data_ptr<float>(), ldc);
+}
+
+}  // namespace motif

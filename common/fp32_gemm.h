@@ -1,0 +1,21 @@
+// fp32 matrix products on tensors through gemm_rows (common/blas_gemm.h: oneDNN when loaded), so
+// that the model's linears, LoRA and attention products — forward and backward — run on the
+// faster GEMM. Without oneDNN (or with the onednn_gemm kernel off), and for other dtypes, they
+// are at::mm / addmm.
+//
+// Operands: 2-D fp32 tensors with contiguous rows or columns (a transposed view enters as op = T,
+// without a copy); anything else is copied first.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+namespace motif {
+
+// alpha · a [m, k] · b [k, n] -> [m, n] (contiguous)
+at::Tensor fp32_mm(const at::Tensor& a, const at::Tensor& b, float alpha = 1.0f);
+
+// out [m, n] = alpha · a · b + beta · out (beta 0: out's old values are ignored, NaN included).
+// out must have contiguous rows (any row stride: a block of a wider matrix is fine).
+void fp32_mm_out(const at::Tensor& out, const at::Tensor& a, const at::Tensor& b, float alpha = 1.0f, float beta = 0.0f);
+
+}  // namespace motif
