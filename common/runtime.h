@@ -12,7 +12,8 @@ namespace motif {
 // workers spin (sched_yield) for a while after each GEMM, and an OpenMP team of all cores then
 // waits on a descheduled thread. Measured with steps interleaved in one process
 // (`motif bench --config configs/bench/medium-336.yaml --mode train,score`): scoring +4..13%,
-// training +0..8%. bf16 GEMMs go through oneDNN on ATen's pool, so `onednn_gemms` keeps it whole.
+// training +0..8%. oneDNN's GEMMs run on ATen's (OpenMP) pool, so it stays whole for bf16
+// (`onednn_gemms`) and whenever the fp32 products go to oneDNN (common/blas_gemm.h: onednn_sgemm()).
 void configure_threads(int threads, bool onednn_gemms = false);
 
 // ATen's intra-op threads (after configure_threads: 1 or the configured count).

@@ -2,6 +2,8 @@
 
 #include <torch/torch.h>
 
+#include "model/attention.h"
+
 namespace motif::model {
 
 ClipEncoderLayerImpl::ClipEncoderLayerImpl(const ClipVisionConfig& c, const at::TensorOptions& o)
@@ -29,8 +31,7 @@ at::Tensor ClipEncoderLayerImpl::forward(const at::Tensor& x) {
   auto q = heads(q_proj->forward(h) * scale);
   auto k = heads(k_proj->forward(h));
   auto v = heads(v_proj->forward(h));
-  auto probs = at::softmax(at::matmul(q, k.transpose(2, 3)), -1, at::kFloat).to(q.scalar_type());
-  auto attn = at::matmul(probs, v).transpose(1, 2).reshape({batch, seq_len, -1});
+  auto attn = eager_attention(q, k, v, {});  // (B, T, H·d): softmax(q·kᵀ)·v, no mask
   auto y = x + out_proj->forward(attn);
   auto m = fc1->forward(layer_norm2->forward(y));
   m = quick_gelu ? m * at::sigmoid(1.702 * m) : at::gelu(m);

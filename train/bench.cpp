@@ -3,6 +3,7 @@
 #include <sys/resource.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <chrono>
 #include <optional>
 
@@ -367,6 +368,10 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
   }
   std::vector<PhaseSeconds> totals(runners.size());
   OpProfile profile;
+  // The machine's speed drifts during a run (±15%): the peak of the precision used is measured
+  // again in a short window after every measured round of steps, and the ratios use their mean.
+  const auto precision = config.train.bf16 ? at::kBFloat16 : at::kFloat;
+  std::vector<double> round_peaks;
   for (int64_t step = 0; step < b.warmup + steps; ++step) {
     for (size_t v = 0; v < runners.size(); ++v) {
       // The profile covers the first variant only.
@@ -383,8 +388,16 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
                r.kernels == "fused" ? "" : ", " + kernels_note(r.kernels),
                p.total(), static_cast<double>(done * r.prompts_per_step) / total.total());
     }
+    if (step >= b.warmup) {
+      set_kernels(KernelSet::all_fused());
+      configure_threads(0, config.train.bf16);
+      round_peaks.push_back(measure_gemm_peak(precision, b.peak_seconds / 6).gflops);
+    }
   }
   set_kernels(KernelSet::all_fused());
+  configure_threads(0, config.train.bf16);
+  double peak_between = 0;
+  for (const double g : round_peaks) peak_between += g / static_cast<double>(round_peaks.size());
   std::vector<BenchResult> out;
   const double n = static_cast<double>(steps);
   for (size_t v = 0; v < runners.size(); ++v) {
@@ -400,7 +413,10 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
     r.samples_per_s = static_cast<double>(r.prompts_per_step) / step_s;
     r.tokens_per_s = static_cast<double>(r.tokens_per_step) / step_s;
     r.achieved_gflops = r.flops.total() / step_s / 1e9;
-    r.peak_fraction = r.achieved_gflops / (config.train.bf16 ? bf16 : fp32);
+    r.peak_between_steps = peak_between;
+    r.peak_between_min = *std::min_element(round_peaks.begin(), round_peaks.end());
+    r.peak_between_max = *std::max_element(round_peaks.begin(), round_peaks.end());
+    r.peak_fraction = r.achieved_gflops / peak_between;
     r.peak_rss_mb = peak_rss_mb();
     r.bf16_deviation = deviation;
     if (opt.profile && v == 0) r.op_table = profile.table(steps) + "\nBy input shapes:\n" + profile.shapes_table(steps, 60);
@@ -425,6 +441,8 @@ std::string bench_report(const BenchResult& r) {
           : "";
   line(fmt::format("GEMM peak (measured in this run): fp32 {:.1f} GFLOP/s{} | bf16 {:.1f} GFLOP/s", r.gemm_fp32_gflops,
                    fp32_engines, r.gemm_bf16_gflops));
+  line(fmt::format("{} peak between the steps (ratios use it): {:.1f} GFLOP/s, mean of {} windows ({:.1f}–{:.1f})",
+                   r.precision, r.peak_between_steps, r.steps, r.peak_between_min, r.peak_between_max));
   line("");
   line("| metric | value |");
   line("| :--- | ---: |");

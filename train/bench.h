@@ -56,11 +56,14 @@ struct BenchResult {
   int aten_threads = 1;  // ATen's own ops (common/runtime.h: configure_threads)
   double gemm_fp32_gflops = 0, gemm_bf16_gflops = 0;  // the peaks steps are held to (best engine)
   double gemm_fp32_blas_gflops = 0, gemm_fp32_onednn_gflops = 0;  // fp32 per engine (0: not loaded)
+  double peak_between_steps = 0;  // the precision used, mean of the windows between measured rounds
+  double peak_between_min = 0, peak_between_max = 0;
   int64_t steps = 0, prompts_per_step = 0, tokens_per_step = 0, images_per_step = 0;
   StepShape shape;
   StepFlops flops;       // per step
   PhaseSeconds seconds;  // per step (mean over measured steps)
-  double samples_per_s = 0, tokens_per_s = 0, achieved_gflops = 0, peak_fraction = 0;
+  double samples_per_s = 0, tokens_per_s = 0, achieved_gflops = 0;
+  double peak_fraction = 0;  // achieved / peak_between_steps
   int64_t peak_rss_mb = 0;
   bool cached_features = false;
   std::optional<Bf16Deviation> bf16_deviation;  // with train.bf16  // --shards carried this model's cached tower features
