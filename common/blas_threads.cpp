@@ -41,18 +41,22 @@ const OpenMp& openmp() {
 
 }  // namespace
 
-OpenMpThreads::OpenMpThreads(int threads) {
-  const auto& lib = openmp();
-  if (lib.set_threads == nullptr || threads <= 0) return;
-  const int current = lib.get_threads();
+ThreadCountScope::ThreadCountScope(int (*get)(), void (*set)(int), int threads) {
+  if (get == nullptr || set == nullptr || threads <= 0) return;
+  const int current = get();
   if (current == threads) return;
-  lib.set_threads(threads);
+  set(threads);
+  set_ = set;
   previous_ = current;
 }
 
-OpenMpThreads::~OpenMpThreads() {
-  if (previous_ > 0) openmp().set_threads(previous_);
+ThreadCountScope::~ThreadCountScope() {
+  if (previous_ > 0) set_(previous_);
 }
+
+OpenMpThreads::OpenMpThreads(int threads) : ThreadCountScope(openmp().get_threads, openmp().set_threads, threads) {}
+
+BlasThreads::BlasThreads(int threads) : ThreadCountScope(openblas().get_threads, openblas().set_threads, threads) {}
 
 OpenBlasThreading openblas_threading() {
   const auto& lib = openblas();
@@ -66,19 +70,6 @@ OpenBlasThreading openblas_threading() {
 
 void set_openblas_threads(int threads) {
   if (openblas().set_threads != nullptr) openblas().set_threads(threads);
-}
-
-BlasThreads::BlasThreads(int threads) {
-  const auto& lib = openblas();
-  if (lib.set_threads == nullptr || threads <= 0) return;
-  const int current = lib.get_threads();
-  if (current == threads) return;
-  lib.set_threads(threads);
-  previous_ = current;
-}
-
-BlasThreads::~BlasThreads() {
-  if (previous_ > 0) openblas().set_threads(previous_);
 }
 
 }  // namespace motif

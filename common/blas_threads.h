@@ -18,28 +18,28 @@ OpenBlasThreading openblas_threading();
 // Sets OpenBLAS's thread count (no-op without OpenBLAS).
 void set_openblas_threads(int threads);
 
-// OpenBLAS's thread count for a scope, restored after.
-class BlasThreads {
+// A library's thread count for a scope, restored after: a no-op when the library is not loaded
+// (null functions), for threads <= 0, or when the count is already there.
+class ThreadCountScope {
  public:
-  explicit BlasThreads(int threads);  // no-op without OpenBLAS, for threads <= 0, or when already there
-  ~BlasThreads();
-  BlasThreads(const BlasThreads&) = delete;
-  BlasThreads& operator=(const BlasThreads&) = delete;
+  ThreadCountScope(int (*get)(), void (*set)(int), int threads);
+  ~ThreadCountScope();
+  ThreadCountScope(const ThreadCountScope&) = delete;
+  ThreadCountScope& operator=(const ThreadCountScope&) = delete;
 
  private:
+  void (*set_)(int) = nullptr;
   int previous_ = 0;  // 0: nothing to restore
 };
 
-// OpenMP's thread count for a scope (the calling thread's; oneDNN's GEMMs follow it), restored after.
-class OpenMpThreads {
- public:
-  explicit OpenMpThreads(int threads);  // no-op without libgomp, for threads <= 0, or when already there
-  ~OpenMpThreads();
-  OpenMpThreads(const OpenMpThreads&) = delete;
-  OpenMpThreads& operator=(const OpenMpThreads&) = delete;
+// OpenBLAS's thread count for a scope.
+struct BlasThreads : ThreadCountScope {
+  explicit BlasThreads(int threads);
+};
 
- private:
-  int previous_ = 0;
+// OpenMP's thread count for a scope (the calling thread's; oneDNN's GEMMs follow it).
+struct OpenMpThreads : ThreadCountScope {
+  explicit OpenMpThreads(int threads);
 };
 
 // The scope for GEMMs too small to gain from a second thread — the per-prompt attention blocks,

@@ -57,23 +57,33 @@ INSTANTIATE_TEST_SUITE_P(Shapes, RopeRows,
                          ::testing::Values(RopeCase{2, 7, 4, 16, 0.25}, RopeCase{1, 90, 8, 64, 0.125},
                                            RopeCase{3, 5, 2, 8, 1.0}, RopeCase{1, 1, 4, 64, 1.0 / std::sqrt(48.0)}));
 
-// Bit for bit on one GEMM engine: the BLAS at::linear uses (oneDNN rounds its sums differently;
-// LoraAdd.OnOneDnnMatchesTheAtenGraph holds that path to float rounding).
-TEST(LoraAdd, EqualsBasePlusScaledBranchBitForBit) {
-  ScopedKernels blas(KernelSet::without(Kernel::onednn_gemm));
-  at::manual_seed(5);
-  Linear lin(48, 40, false, at::TensorOptions().dtype(at::kFloat));
+// A Linear in -> out with N(0, weight_std²) weights and LoRA r 8, scaling 2, its B random (so the
+// branch counts). trainable_base: also a random bias, and weight and bias require gradients.
+std::pair<Linear, std::shared_ptr<lora::LoraDelta>> lora_linear(int64_t in, int64_t out, bool trainable_base,
+                                                                 double weight_std) {
+  Linear lin(in, out, trainable_base, at::TensorOptions().dtype(at::kFloat));
   {
     at::NoGradGuard no_grad;
-    lin->weight.normal_();
+    lin->weight.normal_(0.0, weight_std);
+    if (trainable_base) lin->bias.normal_();
   }
-  lin->weight.requires_grad_(false);
+  lin->weight.requires_grad_(trainable_base);
+  if (trainable_base) lin->bias.requires_grad_(true);
   auto delta = std::make_shared<lora::LoraDelta>(*lin, 8, 2.0, 0.0, 3);
   {
     at::NoGradGuard no_grad;
     delta->lora_B().normal_(0.0, 0.1);
   }
   lin->set_delta(delta);
+  return {lin, delta};
+}
+
+// Bit for bit on one GEMM engine: the BLAS at::linear uses (oneDNN rounds its sums differently;
+// LoraAdd.OnOneDnnMatchesTheAtenGraph holds that path to float rounding).
+TEST(LoraAdd, EqualsBasePlusScaledBranchBitForBit) {
+  ScopedKernels blas(KernelSet::without(Kernel::onednn_gemm));
+  at::manual_seed(5);
+  auto [lin, delta] = lora_linear(48, 40, /*trainable_base=*/false, 1.0);
   auto x = at::randn({3, 33, 48}).requires_grad_(true);
   auto x_ref = x.detach().clone().requires_grad_(true);
   auto fused = lin->forward(x);
@@ -152,20 +162,8 @@ TEST(GemmRows, EveryTransposeOnStridedBlocksMatchesMm) {
 TEST(LoraAdd, OnOneDnnMatchesTheAtenGraph) {
   if (!onednn_sgemm_loaded()) GTEST_SKIP() << "dnnl_sgemm is not loaded in this process";
   at::manual_seed(8);
-  Linear lin(96, 80, true, at::TensorOptions().dtype(at::kFloat));
-  {
-    at::NoGradGuard no_grad;
-    lin->weight.normal_(0.0, 0.1);
-    lin->bias.normal_();
-  }
-  lin->weight.requires_grad_(true);  // dW and db too (the projector's and an unfrozen LLM's case)
-  lin->bias.requires_grad_(true);
-  auto delta = std::make_shared<lora::LoraDelta>(*lin, 8, 2.0, 0.0, 3);
-  {
-    at::NoGradGuard no_grad;
-    delta->lora_B().normal_(0.0, 0.1);
-  }
-  lin->set_delta(delta);
+  // With a trainable base and bias: dW and db too (the projector's and an unfrozen LLM's case).
+  auto [lin, delta] = lora_linear(96, 80, /*trainable_base=*/true, 0.1);
   auto x = at::randn({3, 70, 96}).requires_grad_(true);
   auto x_ref = x.detach().clone().requires_grad_(true);
   ASSERT_TRUE(onednn_sgemm());

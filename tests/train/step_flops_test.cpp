@@ -24,13 +24,19 @@ double decoder_by_hand(const model::LlamaConfig& c, double rows, double tokens, 
   return total;
 }
 
-TEST(StepFlops, PlainForwardCountsTheAnswerOnlyLastLayer) {
-  const auto c = tiny();
+// Two plain prompts of 40 merged tokens, one image each.
+StepShape plain_pair(bool backward) {
   StepShape s;
   s.images = 2;
   s.rows = 2;
   s.sequence = 40;
-  s.backward = false;
+  s.backward = backward;
+  return s;
+}
+
+TEST(StepFlops, PlainForwardCountsTheAnswerOnlyLastLayer) {
+  const auto c = tiny();
+  const StepShape s = plain_pair(false);
   const auto got = count_step_flops(c, s);
   const double d = static_cast<double>(c.text.hidden_size), dv = static_cast<double>(c.vision.hidden_size);
   const double patches = static_cast<double>(c.image_tokens());
@@ -46,11 +52,7 @@ TEST(StepFlops, CausalBlocksCountOnlyTheScoredKeyBlocks) {
   EXPECT_DOUBLE_EQ(causal_score_pairs(8, 2), 4 * 4 + 4 * 8);
   EXPECT_DOUBLE_EQ(causal_score_pairs(10, 3), 3 * 3 + 3 * 6 + 4 * 10);  // rows [0,3) [3,6) [6,10)
   const auto c = tiny();
-  StepShape full;
-  full.images = 2;
-  full.rows = 2;
-  full.sequence = 40;
-  full.backward = true;
+  const StepShape full = plain_pair(true);
   StepShape blocked = full;
   blocked.causal_blocks = 4;
   const auto a = count_step_flops(c, full), b = count_step_flops(c, blocked);
