@@ -132,7 +132,14 @@ TEST(RmsNormKernel, Bf16TakesTheReferenceFormula) {
   EXPECT_TRUE(torch::equal(norm->forward(x), rms_norm_reference(x, norm->weight, 1e-6)));
 }
 
-TEST(GemmRows, EveryTransposeOnStridedBlocksMatchesMm) {
+// On both engines: oneDNN's row-major dnnl_sgemm and the BLAS's column-major sgemm_.
+class GemmRows : public ::testing::TestWithParam<bool> {};
+
+TEST_P(GemmRows, EveryTransposeOnStridedBlocksMatchesMm) {
+  const bool onednn = GetParam();
+  if (onednn && !onednn_sgemm_loaded()) GTEST_SKIP() << "dnnl_sgemm is not loaded in this process";
+  ScopedKernels engine(onednn ? KernelSet::all_fused() : KernelSet::without(Kernel::onednn_gemm));
+  ASSERT_EQ(onednn_sgemm(), onednn);
   at::manual_seed(5);
   const int64_t m = 7, n = 5, k = 9;
   for (const bool ta : {false, true}) {
@@ -156,6 +163,9 @@ TEST(GemmRows, EveryTransposeOnStridedBlocksMatchesMm) {
   float x = 0;
   EXPECT_THROW(gemm_rows(false, false, 2, 2, 2, 1.0f, &x, 1, &x, 2, 0.0f, &x, 2), Error);  // lda 1 < k 2
 }
+
+INSTANTIATE_TEST_SUITE_P(Engine, GemmRows, ::testing::Values(true, false),
+                         [](const auto& info) { return info.param ? "OneDnn" : "Blas"; });
 
 // The fp32 products on oneDNN (Linear with bias, LoRA's branch) against the plain ATen graph on
 // the BLAS, forward and backward, to float rounding.
