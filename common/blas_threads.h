@@ -42,10 +42,13 @@ struct OpenMpThreads : ThreadCountScope {
   explicit OpenMpThreads(int threads);
 };
 
+// 1 with the fused kernels (small GEMMs on one thread), 0 (leave the count alone) with the reference.
+inline int small_gemm_threads() { return fused(Kernel::small_gemm_threads) ? 1 : 0; }
+
 // The scope for GEMMs too small to gain from a second thread — the per-prompt attention blocks,
 // 90x64x90 — on OpenBLAS and oneDNN alike (not with the reference kernels).
 struct SmallGemmScope {
-  SmallGemmScope() : blas(fused(Kernel::small_gemm_threads) ? 1 : 0), omp(fused(Kernel::small_gemm_threads) ? 1 : 0) {}
+  SmallGemmScope() : blas(small_gemm_threads()), omp(small_gemm_threads()) {}
   BlasThreads blas;
   OpenMpThreads omp;
 };
@@ -53,7 +56,7 @@ struct SmallGemmScope {
 // Skinny GEMMs (LoRA's rank-r products): OpenBLAS halves them on two threads, oneDNN does not
 // ([990,512]·[512,8]: OpenBLAS 58 GFLOP/s on one thread, 30 on two; oneDNN 73 on one, 133 on two).
 struct SkinnyGemmScope : BlasThreads {
-  SkinnyGemmScope() : BlasThreads(fused(Kernel::small_gemm_threads) ? 1 : 0) {}
+  SkinnyGemmScope() : BlasThreads(small_gemm_threads()) {}
 };
 
 }  // namespace motif

@@ -56,7 +56,7 @@ void for_each_block(const Dims& m, F&& f) {
 class Matrices {
  public:
   Matrices(const at::Tensor& x, const char* what) : base_(x.data_ptr<float>()), strides_(x.strides().vec()) {
-    MOTIF_CHECK(x.dim() >= 2 && x.stride(-1) == 1, "grouped attention: {} {} needs contiguous rows (strides {})",
+    MOTIF_CHECK(x.dim() >= 2 && x.stride(-1) == 1, "attention: {} {} needs contiguous rows (strides {})",
                 what, shape_str(x.sizes()), shape_str(x.strides()));
   }
   // &x[index..][0][col]
@@ -75,7 +75,7 @@ class Matrices {
 // grouped_prefix_attention for fp32 as one autograd Function: the scores of both parts are written
 // by the GEMMs straight into one (G, H, K, T, P+S) buffer (no cat, no split), the softmax and its
 // backward run in place, and the outputs and gradients of the two parts accumulate in the GEMMs
-// (beta 1) instead of separate additions. The per-prompt blocks run on one BLAS thread.
+// (beta 1) instead of separate additions. The per-prompt blocks run on one thread (SmallGemmScope).
 struct GroupedPrefixAttentionFunction : public torch::autograd::Function<GroupedPrefixAttentionFunction> {
   struct Dims {
     int64_t groups, per_group, heads, kv_heads, rep, t, d, p, s;
@@ -256,28 +256,27 @@ struct CausalBlockAttentionFunction : public torch::autograd::Function<CausalBlo
     auto dq = at::empty_like(q), dk = at::empty_like(k), dv = at::empty_like(v);
     const Matrices Q(q, "q"), K(k, "k"), V(v, "v"), dO(dout, "dout"), dQ(dq, "dq"), dK(dk, "dk"), dV(dv, "dv");
     for (int64_t b = 0; b < m.batch; ++b) {
-      // Last block first: it spans every key, so its first head per kv head writes dK, dV (beta 0)
-      // and everything after adds.
+      // Last block first: it spans every key.
       for (int64_t i = m.blocks - 1; i >= 0; --i) {
         const int64_t r0 = m.begin(i), rows = m.begin(i + 1) - r0, keys = r0 + rows;
         const auto& probs = saved[3 + b * m.blocks + i];
         auto dprobs = at::empty_like(probs);
         const Matrices P(probs, "probs"), dP(dprobs, "dprobs");
+        // dK, dV: written (beta 0) by the last block's first head per kv head, added to after.
+        auto beta = [&](int64_t h) { return i == m.blocks - 1 && h % m.rep == 0 ? 0.0f : 1.0f; };
         for (int64_t h = 0; h < m.heads; ++h) {
           const int64_t hk = h / m.rep;
-          const float beta = i == m.blocks - 1 && h % m.rep == 0 ? 0.0f : 1.0f;
           gemm_rows(false, true, rows, keys, m.d, 1.0f, dO.at({b, h, r0}), dO.ld(), V.at({b, hk}), V.ld(),
                     0.0f, dP.at({h}), dP.ld());                                   // dP = dO·Vᵀ
-          gemm_rows(true, false, keys, m.d, rows, 1.0f, P.at({h}), P.ld(), dO.at({b, h, r0}), dO.ld(), beta,
+          gemm_rows(true, false, keys, m.d, rows, 1.0f, P.at({h}), P.ld(), dO.at({b, h, r0}), dO.ld(), beta(h),
                     dV.at({b, hk}), dV.ld());                                     // dV[0, keys) (+)= Pᵀ·dO
         }
         at::_softmax_backward_data_out(dprobs, dprobs, probs, -1, at::kFloat);  // dS, in place
         for (int64_t h = 0; h < m.heads; ++h) {
           const int64_t hk = h / m.rep;
-          const float beta = i == m.blocks - 1 && h % m.rep == 0 ? 0.0f : 1.0f;
           gemm_rows(false, false, rows, m.d, keys, 1.0f, dP.at({h}), dP.ld(), K.at({b, hk}), K.ld(), 0.0f,
                     dQ.at({b, h, r0}), dQ.ld());                           // dQ = dS·K
-          gemm_rows(true, false, keys, m.d, rows, 1.0f, dP.at({h}), dP.ld(), Q.at({b, h, r0}), Q.ld(), beta,
+          gemm_rows(true, false, keys, m.d, rows, 1.0f, dP.at({h}), dP.ld(), Q.at({b, h, r0}), Q.ld(), beta(h),
                     dK.at({b, hk}), dK.ld());                                     // dK[0, keys) (+)= dSᵀ·Q
         }
       }

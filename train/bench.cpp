@@ -155,9 +155,11 @@ int64_t peak_rss_mb() {
 
 namespace {
 
-// A variant's kernel label as the report says it: "reference kernels", "without rope".
-std::string kernels_note(const std::string& label) {
-  return label == "reference" ? "reference kernels" : label;
+// A variant's kernel label as the report says it, between `open` and `close`: nothing for the
+// fused set, "reference kernels", "without rope".
+std::string kernels_note(const std::string& label, const char* open, const char* close = "") {
+  if (label == "fused") return "";
+  return open + (label == "reference" ? std::string("reference kernels") : label) + close;
 }
 
 // What one step computed, for comparing precisions on the same inputs.
@@ -385,7 +387,7 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
       const int64_t done = step - b.warmup + 1;
       const auto& r = runners[v]->result();
       log_info("bench step {}/{} ({} {}{}): {:.3f} s ({:.2f} samples/s so far)", done, steps, r.mode, r.layout,
-               r.kernels == "fused" ? "" : ", " + kernels_note(r.kernels),
+               kernels_note(r.kernels, ", "),
                p.total(), static_cast<double>(done * r.prompts_per_step) / total.total());
     }
     if (step >= b.warmup) {
@@ -434,7 +436,7 @@ std::string bench_report(const BenchResult& r) {
           ? fmt::format("shared-prefix ({} image(s) x {} prompts)", r.images_per_step, r.prompts_per_step / std::max<int64_t>(1, r.images_per_step))
           : fmt::format("unshared groups ({} prompts as full sequences, {} images)", r.prompts_per_step, r.images_per_step);
   line(fmt::format("motif bench: mode {} | {} | {}{} | {} threads (ATen ops {}) | {} steps | vision: {}", r.mode, layout,
-                   r.precision, r.kernels == "fused" ? "" : " | " + kernels_note(r.kernels), r.threads, r.aten_threads, r.steps, r.cached_features ? "cached features (tower skipped)" : "tower on pixels"));
+                   r.precision, kernels_note(r.kernels, " | "), r.threads, r.aten_threads, r.steps, r.cached_features ? "cached features (tower skipped)" : "tower on pixels"));
   const std::string fp32_engines =
       r.gemm_fp32_onednn_gflops > 0
           ? fmt::format(" (oneDNN {:.1f}, at::mm/BLAS {:.1f})", r.gemm_fp32_onednn_gflops, r.gemm_fp32_blas_gflops)
@@ -488,7 +490,7 @@ std::string bench_report(const std::vector<BenchResult>& results) {
     out += "| variant | samples/s | ratio | % of peak |\n| :--- | ---: | ---: | ---: |\n";
     for (const auto& r : results) {
       out += fmt::format("| {} {}{} | {:.2f} | {:.2f}x | {:.1f}% |\n", r.mode, r.layout,
-                         r.kernels == "fused" ? "" : " (" + kernels_note(r.kernels) + ")", r.samples_per_s,
+                         kernels_note(r.kernels, " (", ")"), r.samples_per_s,
                          r.samples_per_s / first.samples_per_s, 100 * r.peak_fraction);
     }
     out += "\n";
