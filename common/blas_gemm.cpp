@@ -2,9 +2,12 @@
 
 #include <dlfcn.h>
 
+#include <chrono>
 #include <limits>
 
+#include "common/blas_threads.h"
 #include "common/error.h"
+#include "common/gemm_profile.h"
 #include "common/kernels.h"
 
 namespace motif {
@@ -39,9 +42,10 @@ bool onednn_sgemm_loaded() { return dnnl_sgemm() != nullptr; }
 
 bool onednn_sgemm() { return onednn_sgemm_loaded() && fused(Kernel::onednn_gemm); }
 
-void gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, float alpha, const float* a,
-               int64_t lda, const float* b, int64_t ldb, float beta, float* c, int64_t ldc) {
-  if (m == 0 || n == 0) return;
+namespace {
+
+void gemm_rows_unrecorded(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, float alpha, const float* a,
+                          int64_t lda, const float* b, int64_t ldb, float beta, float* c, int64_t ldc) {
   MOTIF_CHECK(k > 0, "gemm_rows: empty inner dimension");
   MOTIF_CHECK(ldc >= n && lda >= (trans_a ? m : k) && ldb >= (trans_b ? k : n),
               "gemm_rows: row strides {}/{}/{} too small for [{}, {}]·[{}, {}]", lda, ldb, ldc, m, k, k, n);
@@ -56,6 +60,25 @@ void gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, floa
   const int mi = blas_int(m, "m"), ni = blas_int(n, "n"), ki = blas_int(k, "k");
   const int la = blas_int(lda, "lda"), lb = blas_int(ldb, "ldb"), lc = blas_int(ldc, "ldc");
   blas_sgemm()(&tb, &ta, &ni, &mi, &ki, &alpha, b, &lb, a, &la, &beta, c, &lc);
+}
+
+}  // namespace
+
+void gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, float alpha, const float* a,
+               int64_t lda, const float* b, int64_t ldb, float beta, float* c, int64_t ldc) {
+  if (m == 0 || n == 0) return;
+  if (!gemm_profile::recording()) {
+    gemm_rows_unrecorded(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
+    return;
+  }
+  GemmShapeTime call;
+  call.m = m, call.n = n, call.k = k, call.trans_a = trans_a, call.trans_b = trans_b;
+  call.onednn = onednn_sgemm();
+  call.threads = call.onednn ? openmp_threads() : openblas_threads();
+  const auto start = std::chrono::steady_clock::now();
+  gemm_rows_unrecorded(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
+  call.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  gemm_profile::record(call);
 }
 
 }  // namespace motif

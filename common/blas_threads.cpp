@@ -72,4 +72,8 @@ void set_openblas_threads(int threads) {
   if (openblas().set_threads != nullptr) openblas().set_threads(threads);
 }
 
+int openblas_threads() { return openblas().get_threads != nullptr ? openblas().get_threads() : 0; }
+
+int openmp_threads() { return openmp().get_threads != nullptr ? openmp().get_threads() : 0; }
+
 }  // namespace motif

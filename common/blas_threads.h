@@ -18,6 +18,10 @@ OpenBlasThreading openblas_threading();
 // Sets OpenBLAS's thread count (no-op without OpenBLAS).
 void set_openblas_threads(int threads);
 
+// The current thread counts: OpenBLAS's, and OpenMP's for the calling thread (0 when not loaded).
+int openblas_threads();
+int openmp_threads();
+
 // A library's thread count for a scope, restored after: a no-op when the library is not loaded
 // (null functions), for threads <= 0, or when the count is already there.
 class ThreadCountScope {

@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "common/error.h"
+#include "common/gemm_profile.h"
 #include "common/log.h"
 #include "common/kernels.h"
 #include "common/runtime.h"
@@ -376,10 +377,11 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
   std::vector<double> round_peaks;
   for (int64_t step = 0; step < b.warmup + steps; ++step) {
     for (size_t v = 0; v < runners.size(); ++v) {
-      // The profile covers the first variant only.
-      if (opt.profile && v == 0 && step == b.warmup) profile.start();
+      // The profile covers the first variant's measured steps only.
+      const bool profiled = opt.profile && v == 0 && step >= b.warmup;
+      if (profiled) profile.start(), gemm_profile::start();
       const auto p = runners[v]->step();
-      if (opt.profile && v == 0 && step + 1 == b.warmup + steps) profile.stop();
+      if (profiled) profile.stop(), gemm_profile::stop();
       if (step < b.warmup) continue;
       auto& total = totals[v];
       total.data += p.data, total.vision += p.vision, total.forward += p.forward;
@@ -421,7 +423,10 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
     r.peak_fraction = r.achieved_gflops / peak_between;
     r.peak_rss_mb = peak_rss_mb();
     r.bf16_deviation = deviation;
-    if (opt.profile && v == 0) r.op_table = profile.table(steps) + "\nBy input shapes:\n" + profile.shapes_table(steps, 60);
+    if (opt.profile && v == 0) {
+      r.op_table = profile.table(steps) + "\nBy input shapes:\n" + profile.shapes_table(steps, 60);
+      r.gemm_table = gemm_profile::table(steps, 40);
+    }
     out.push_back(std::move(r));
   }
   return out;
@@ -470,6 +475,11 @@ std::string bench_report(const BenchResult& r) {
     line("");
     line("Operators by self time (the profiler's own cost inflates small ops):");
     out += r.op_table;
+  }
+  if (!r.gemm_table.empty()) {
+    line("");
+    line("Raw GEMMs (gemm_rows: Linear, LoRA, the attention kernels; not in the table above) by shape:");
+    out += r.gemm_table;
   }
   return out;
 }

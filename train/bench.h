@@ -68,6 +68,7 @@ struct BenchResult {
   bool cached_features = false;
   std::optional<Bf16Deviation> bf16_deviation;  // with train.bf16  // --shards carried this model's cached tower features
   std::string op_table;  // with BenchOptions.profile: top operators by self time (markdown)
+  std::string gemm_table;  // with BenchOptions.profile: the raw GEMMs by shape (markdown)
 };
 
 // One result per variant, in the order of options.mode (each followed by its unshared baseline

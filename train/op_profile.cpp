@@ -5,7 +5,6 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
-#include <map>
 
 #include "common/error.h"
 
@@ -38,7 +37,7 @@ void OpProfile::stop() {
   MOTIF_CHECK(running_, "OpProfile::stop: not running");
   running_ = false;
   const auto lists = legacy::disableProfilerLegacy();
-  std::map<std::string, OpTime> by_name, by_call;
+  auto &by_name = by_name_, &by_call = by_call_;
   for (const auto& events : lists) {
     // Per thread, pushes and pops nest; a pop carries the handle of its push.
     struct Open {

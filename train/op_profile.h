@@ -1,9 +1,11 @@
 // Where a benchmark step's time goes, op by op: ATen's (legacy) profiler records every operator
-// call between start() and stop(); the report ranks operators by self time (time not spent in
-// nested operators), per step. Used by `motif bench --profile`.
+// call between start() and stop() (over every start/stop pair, so the profiled steps need not be
+// consecutive); the report ranks operators by self time (time not spent in nested operators), per
+// step. Used by `motif bench --profile`.
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -18,7 +20,7 @@ struct OpTime {
 class OpProfile {
  public:
   void start();  // profiles this thread and the threads it launches
-  void stop();   // collects the events; ops sorted by self time, largest first
+  void stop();   // adds the events to the earlier pairs'; ops sorted by self time, largest first
   const std::vector<OpTime>& ops() const { return ops_; }
   // Markdown table of the top `rows` ops: calls/step, self ms/step, share of all self time.
   std::string table(int64_t steps, int rows = 20) const;
@@ -28,6 +30,7 @@ class OpProfile {
  private:
   static std::string table_of(const std::vector<OpTime>& ops, int64_t steps, int rows);
   bool running_ = false;
+  std::map<std::string, OpTime> by_name_, by_call_;  // over every start/stop pair
   std::vector<OpTime> ops_, calls_;
 };
 

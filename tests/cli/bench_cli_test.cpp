@@ -14,6 +14,7 @@ namespace motif {
 namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 std::string medium_config() { return test::repo_root() + "/configs/bench/medium.yaml"; }
 
@@ -56,6 +57,19 @@ TEST(BenchCli, TrainAndScoreWithUnsharedBaselinesInOneRun) {
   // The last line is the first variant's samples/s, for scripts.
   ASSERT_TRUE(std::regex_search(r.out, m, std::regex(R"(samples_per_s: ([0-9.]+)\n$)"))) << r.out;
   EXPECT_GT(std::stod(m[1]), 0.0);
+}
+
+// --profile: ATen's operators and the raw GEMMs by shape, over the first variant's measured steps
+// only (not the other variant's steps nor the GEMM peak measured between rounds, 1024² and 2048²).
+TEST(BenchCli, ProfileRanksOperatorsAndRawGemmsOfTheFirstVariantOnly) {
+  const auto r = bench("--mode train,score --steps 2 --set bench.warmup=0 --profile");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("Operators by self time"));
+  EXPECT_THAT(r.out, HasSubstr("Raw GEMMs (gemm_rows"));
+  // The medium model's q/k/v/o projections: [rows, 512]·[512, 512]ᵀ, forward.
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(\| \[[0-9]+, 512\]·\[512, 512\]ᵀ \| )"))) << r.out;
+  EXPECT_THAT(r.out, Not(HasSubstr("[2048,2048]")));
+  EXPECT_THAT(r.out, Not(HasSubstr("[1024,1024]")));
 }
 
 // Shards with the bench model's cached tower features: the steps skip the tower (vision time and

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "common/blas_gemm.h"
+#include "common/gemm_profile.h"
 #include "common/error.h"
 #include "common/fp32_gemm.h"
 #include "common/kernels.h"
@@ -166,6 +167,42 @@ TEST_P(GemmRows, EveryTransposeOnStridedBlocksMatchesMm) {
 
 INSTANTIATE_TEST_SUITE_P(Engine, GemmRows, ::testing::Values(true, false),
                          [](const auto& info) { return info.param ? "OneDnn" : "Blas"; });
+
+// The bench's GEMM table: every gemm_rows call while recording lands in its shape's row, nothing
+// when not recording, and clear() empties it.
+TEST(GemmProfile, RecordsEachShapeOnlyWhileRecording) {
+  gemm_profile::clear();
+  auto a = at::randn({6, 4}), b = at::randn({4, 3}), c = at::empty({6, 3});
+  auto gemm = [&](int64_t m) {
+    gemm_rows(false, false, m, 3, 4, 1.0f, a.data_ptr<float>(), 4, b.data_ptr<float>(), 3, 0.0f, c.data_ptr<float>(), 3);
+  };
+  gemm(6);  // not recording
+  gemm_profile::start();
+  EXPECT_TRUE(gemm_profile::recording());
+  gemm(6), gemm(6), gemm(2);
+  gemm_profile::stop();
+  gemm(2);  // not recording
+  gemm_profile::start();
+  gemm(6);  // rows accumulate over start/stop pairs
+  gemm_profile::stop();
+  EXPECT_FALSE(gemm_profile::recording());
+  const auto rows = gemm_profile::shapes();
+  ASSERT_EQ(rows.size(), 2u);
+  const auto& six = rows[0].m == 6 ? rows[0] : rows[1];
+  const auto& two = rows[0].m == 6 ? rows[1] : rows[0];
+  EXPECT_EQ(six.calls, 3);
+  EXPECT_EQ(two.calls, 1);
+  EXPECT_EQ(six.n, 3);
+  EXPECT_EQ(six.k, 4);
+  EXPECT_EQ(six.onednn, onednn_sgemm());
+  EXPECT_GT(six.seconds, 0.0);
+  EXPECT_GE(rows[0].seconds, rows[1].seconds);  // most time first
+  const auto table = gemm_profile::table(1);
+  EXPECT_NE(table.find("| [6, 4]·[4, 3] |"), std::string::npos) << table;
+  EXPECT_NE(table.find("(all 2 shapes)"), std::string::npos) << table;
+  gemm_profile::clear();
+  EXPECT_TRUE(gemm_profile::shapes().empty());
+}
 
 // The fp32 products on oneDNN (Linear with bias, LoRA's branch) against the plain ATen graph on
 // the BLAS, forward and backward, to float rounding.
