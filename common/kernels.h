@@ -5,6 +5,7 @@
 #pragma once
 
 #include <bitset>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@ enum class Kernel {
   lora_add,            // lora/lora_linear.cpp: the branch accumulated into the base output
   grouped_attention,   // model/attention.cpp: shared-prefix groups' attention as one Function
   causal_blocks,       // model/attention.cpp: causal self-attention skipping masked key blocks
+  vision_attention,    // model/attention.cpp: the CLIP tower's attention on raw GEMMs, heads side by side
   small_gemm_threads,  // common/blas_threads.h: small GEMMs on one thread
   onednn_gemm,         // common/blas_gemm.h, common/fp32_gemm.h: fp32 products on oneDNN (else at::mm / BLAS)
   count
@@ -26,11 +28,12 @@ struct KernelSet {
   std::bitset<static_cast<size_t>(Kernel::count)> reference;
   static KernelSet all_fused() { return {}; }
   static KernelSet all_reference() { return {decltype(reference)().set()}; }
-  static KernelSet without(Kernel k) {
+  static KernelSet without(std::initializer_list<Kernel> ks) {
     KernelSet s;
-    s.reference.set(static_cast<size_t>(k));
+    for (const Kernel k : ks) s.reference.set(static_cast<size_t>(k));
     return s;
   }
+  static KernelSet without(Kernel k) { return without({k}); }
   bool fused(Kernel k) const { return !reference.test(static_cast<size_t>(k)); }
   // "fused", "reference", or "without rope, lora_add"
   std::string label() const;

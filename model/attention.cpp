@@ -44,12 +44,39 @@ at::Tensor small_matmul(const at::Tensor& a, const at::Tensor& b) {
   return SmallBmmFunction::apply(a.reshape({-1, m, k}), b.reshape({-1, k, l})).view(shape);
 }
 
-// Calls f(g, h, k, r) for every group g, head h and row k of the group (r = g·K + k).
+// Calls f(i) for i in [0, n): with the fused kernels split over ATen's threads, each call's GEMMs on
+// one thread (products too small to gain from a second thread keep both cores busy side by side);
+// with the reference kernels in order on the calling thread, the GEMMs on every thread.
+// f(i) for different i must write disjoint memory.
+template <typename F>
+void parallel_gemms(int64_t n, F&& f) {
+  if (small_gemm_threads() == 0) {
+    for (int64_t i = 0; i < n; ++i) f(i);
+    return;
+  }
+  BlasThreads blas(1);  // OpenBLAS's count is global: set once, outside the workers
+  at::parallel_for(0, n, 1, [&](int64_t begin, int64_t end) {
+    OpenMpThreads omp(1);  // the worker's own count (oneDNN follows it)
+    for (int64_t i = begin; i < end; ++i) f(i);
+  });
+}
+
+// Calls f(g, hk) for every group g and kv head hk, in order: these GEMMs span all rep·K·T query rows
+// of a group (990 at MotIF's shapes) and run better on every thread than side by side on one each
+// (measured with bench: scoring 5% slower side by side).
+template <typename Dims, typename F>
+void for_each_group_kv_head(const Dims& m, F&& f) {
+  for (int64_t g = 0; g < m.groups; ++g)
+    for (int64_t hk = 0; hk < m.kv_heads; ++hk) f(g, hk);
+}
+
+// Calls f(g, h, k, r) for every group g, head h and row k of the group (r = g·K + k): the rows in
+// parallel (parallel_gemms), each row's heads in order (so h % rep == 0 comes first per kv head).
 template <typename Dims, typename F>
 void for_each_block(const Dims& m, F&& f) {
-  for (int64_t g = 0; g < m.groups; ++g)
-    for (int64_t h = 0; h < m.heads; ++h)
-      for (int64_t k = 0; k < m.per_group; ++k) f(g, h, k, g * m.per_group + k);
+  parallel_gemms(m.groups * m.per_group, [&](int64_t r) {
+    for (int64_t h = 0; h < m.heads; ++h) f(r / m.per_group, h, r % m.per_group, r);
+  });
 }
 
 // A float tensor's matrices (its last two dims, rows contiguous) by index, for gemm_rows.
@@ -75,7 +102,7 @@ class Matrices {
 // grouped_prefix_attention for fp32 as one autograd Function: the scores of both parts are written
 // by the GEMMs straight into one (G, H, K, T, P+S) buffer (no cat, no split), the softmax and its
 // backward run in place, and the outputs and gradients of the two parts accumulate in the GEMMs
-// (beta 1) instead of separate additions. The per-prompt blocks run on one thread (SmallGemmScope).
+// (beta 1) instead of separate additions. The per-prompt blocks run one thread each, rows in parallel.
 struct GroupedPrefixAttentionFunction : public torch::autograd::Function<GroupedPrefixAttentionFunction> {
   struct Dims {
     int64_t groups, per_group, heads, kv_heads, rep, t, d, p, s;
@@ -100,15 +127,12 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
     auto qg = q.view({groups, q.size(0) / groups, q.size(1), q.size(2), q.size(3)}).permute({0, 2, 1, 3, 4}).contiguous();
     const auto m = dims_of(qg, own_k, prefix_k);
     auto probs = at::empty({m.groups, m.heads, m.per_group, m.t, m.p + m.s}, q.options());  // scores, then probabilities
-    for (int64_t g = 0; g < m.groups; ++g) {
-      for (int64_t hk = 0; hk < m.kv_heads; ++hk) {
-        auto out = rows_of(probs, m, g, hk, 0, m.p);
-        fp32_mm_out(out, rows_of(qg, m, g, hk, 0, m.d), prefix_k[g][hk].t());  // (rep·K·T, d)·(d, P)
-      }
-    }
+    for_each_group_kv_head(m, [&](int64_t g, int64_t hk) {
+      auto out = rows_of(probs, m, g, hk, 0, m.p);
+      fp32_mm_out(out, rows_of(qg, m, g, hk, 0, m.d), prefix_k[g][hk].t());  // (rep·K·T, d)·(d, P)
+    });
     const Matrices Q(qg, "q"), K(own_k, "own_k"), V(own_v, "own_v"), P(probs, "scores");
     {
-      SmallGemmScope small;
       for_each_block(m, [&](int64_t g, int64_t h, int64_t k, int64_t r) {  // (T, d)·(d, S)
         gemm_rows(false, true, m.t, m.s, m.d, 1.0f, Q.at({g, h, k}), Q.ld(), K.at({r, h / m.rep}), K.ld(), 0.0f,
                   P.at({g, h, k}, m.p), P.ld());
@@ -121,15 +145,12 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
     }
     at::_softmax_out(probs, probs, -1, false);
     auto out = at::empty({m.groups, m.heads, m.per_group, m.t, m.d}, q.options());
-    for (int64_t g = 0; g < m.groups; ++g) {
-      for (int64_t hk = 0; hk < m.kv_heads; ++hk) {
-        auto o = rows_of(out, m, g, hk, 0, m.d);
-        fp32_mm_out(o, rows_of(probs, m, g, hk, 0, m.p), prefix_v[g][hk]);  // (rep·K·T, P)·(P, d)
-      }
-    }
+    for_each_group_kv_head(m, [&](int64_t g, int64_t hk) {
+      auto o = rows_of(out, m, g, hk, 0, m.d);
+      fp32_mm_out(o, rows_of(probs, m, g, hk, 0, m.p), prefix_v[g][hk]);  // (rep·K·T, P)·(P, d)
+    });
     {
       const Matrices O(out, "out");
-      SmallGemmScope small;
       for_each_block(m, [&](int64_t g, int64_t h, int64_t k, int64_t r) {  // += (T, S)·(S, d)
         gemm_rows(false, false, m.t, m.d, m.s, 1.0f, P.at({g, h, k}, m.p), P.ld(), V.at({r, h / m.rep}), V.ld(), 1.0f,
                   O.at({g, h, k}), O.ld());
@@ -152,19 +173,16 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
     // Own keys/values' gradients: written by the first query head of each kv head (beta 0), added to
     // by the others, so no zero fill.
     auto down_v = at::empty_like(own_v), down_k = at::empty_like(own_k);
-    for (int64_t g = 0; g < m.groups; ++g) {
-      for (int64_t hk = 0; hk < m.kv_heads; ++hk) {
-        const auto dout_rows = rows_of(dout, m, g, hk, 0, m.d);
-        auto dp = rows_of(dprobs, m, g, hk, 0, m.p);
-        fp32_mm_out(dp, dout_rows, prefix_v[g][hk].t());                       // (rep·K·T, d)·(d, P)
-        auto dv = dprefix_v[g][hk];
-        fp32_mm_out(dv, rows_of(probs, m, g, hk, 0, m.p).t(), dout_rows);       // (P, rep·K·T)·(rep·K·T, d)
-      }
-    }
+    for_each_group_kv_head(m, [&](int64_t g, int64_t hk) {
+      const auto dout_rows = rows_of(dout, m, g, hk, 0, m.d);
+      auto dp = rows_of(dprobs, m, g, hk, 0, m.p);
+      fp32_mm_out(dp, dout_rows, prefix_v[g][hk].t());                       // (rep·K·T, d)·(d, P)
+      auto dv = dprefix_v[g][hk];
+      fp32_mm_out(dv, rows_of(probs, m, g, hk, 0, m.p).t(), dout_rows);       // (P, rep·K·T)·(rep·K·T, d)
+    });
     const Matrices Q(qg, "q"), K(own_k, "own_k"), V(own_v, "own_v"), P(probs, "probs"), dO(dout, "dout"),
         dP(dprobs, "dprobs"), dK(down_k, "dk"), dV(down_v, "dv");
     {
-      SmallGemmScope small;
       for_each_block(m, [&](int64_t g, int64_t h, int64_t k, int64_t r) {
         const int64_t hk = h / m.rep;
         gemm_rows(false, true, m.t, m.s, m.d, 1.0f, dO.at({g, h, k}), dO.ld(), V.at({r, hk}), V.ld(), 0.0f,
@@ -175,18 +193,15 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
     }
     at::_softmax_backward_data_out(dprobs, dprobs, probs, -1, at::kFloat);     // dS, in place
     auto dqg = at::empty_like(qg);
-    for (int64_t g = 0; g < m.groups; ++g) {
-      for (int64_t hk = 0; hk < m.kv_heads; ++hk) {
-        const auto ds = rows_of(dprobs, m, g, hk, 0, m.p);
-        auto dq = rows_of(dqg, m, g, hk, 0, m.d);
-        fp32_mm_out(dq, ds, prefix_k[g][hk]);                                    // (rep·K·T, P)·(P, d)
-        auto dk = dprefix_k[g][hk];
-        fp32_mm_out(dk, ds.t(), rows_of(qg, m, g, hk, 0, m.d));                  // (P, rep·K·T)·(rep·K·T, d)
-      }
-    }
+    for_each_group_kv_head(m, [&](int64_t g, int64_t hk) {
+      const auto ds = rows_of(dprobs, m, g, hk, 0, m.p);
+      auto dq = rows_of(dqg, m, g, hk, 0, m.d);
+      fp32_mm_out(dq, ds, prefix_k[g][hk]);                                    // (rep·K·T, P)·(P, d)
+      auto dk = dprefix_k[g][hk];
+      fp32_mm_out(dk, ds.t(), rows_of(qg, m, g, hk, 0, m.d));                  // (P, rep·K·T)·(rep·K·T, d)
+    });
     {
       const Matrices dQ(dqg, "dq");
-      SmallGemmScope small;
       for_each_block(m, [&](int64_t g, int64_t h, int64_t k, int64_t r) {  // dS in dP's place
         const int64_t hk = h / m.rep;
         gemm_rows(false, false, m.t, m.d, m.s, 1.0f, dP.at({g, h, k}, m.p), dP.ld(), K.at({r, hk}), K.ld(), 1.0f,
@@ -201,12 +216,14 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
   }
 };
 
-// Causal self-attention for fp32 in row blocks, as one autograd Function: queries [r0, r1) are
-// scored against keys [0, r1) only. The keys after a query are masked (exp of the dtype's lowest is
+// Self-attention for fp32 in row blocks, as one autograd Function: queries [r0, r1) are scored
+// against keys [0, r1) only — causal attention in `blocks` blocks, or with one block and no mask
+// (an empty tensor) full bidirectional attention (CLIP's tower). Heads run side by side, one
+// thread each (parallel_gemms). The keys after a query are masked (exp of the dtype's lowest is
 // exactly 0), so the probabilities equal eager attention's to float rounding (the softmax sums run
 // over fewer zeros), with (blocks + 1) / (2·blocks) of the score FLOPs. Rows whose every key is
 // masked (left padding) get another meaningless average than eager's; nothing reads them.
-struct CausalBlockAttentionFunction : public torch::autograd::Function<CausalBlockAttentionFunction> {
+struct BlockAttentionFunction : public torch::autograd::Function<BlockAttentionFunction> {
   struct Dims {
     int64_t batch, heads, rep, t, d, blocks;
     int64_t begin(int64_t i) const { return t * i / blocks; }  // rows of block i: [begin(i), begin(i + 1))
@@ -214,8 +231,16 @@ struct CausalBlockAttentionFunction : public torch::autograd::Function<CausalBlo
   static Dims dims_of(const at::Tensor& q, const at::Tensor& k, int64_t blocks) {
     return {q.size(0), q.size(1), q.size(1) / k.size(1), q.size(2), q.size(3), blocks};
   }
+  // f(h, hk) for every query head h, kv heads in parallel (parallel_gemms), each kv head's query
+  // heads in order: the ones sharing a kv head accumulate into its dK/dV, the first with beta 0.
+  template <typename F>
+  static void for_each_head_of_kv_head(const Dims& m, F&& f) {
+    parallel_gemms(m.heads / m.rep, [&](int64_t hk) {
+      for (int64_t h = hk * m.rep; h < (hk + 1) * m.rep; ++h) f(h, hk);
+    });
+  }
 
-  // q [B, H, T, d]; k, v [B, Hkv, T, d]; mask [1 or B, 1, T, T] -> out [B, T, H·d]
+  // q [B, H, T, d]; k, v [B, Hkv, T, d]; mask [1 or B, 1, T, T] or empty -> out [B, T, H·d]
   static at::Tensor forward(AutogradContext* ctx, const at::Tensor& q_in, const at::Tensor& k_in,
                             const at::Tensor& v_in, const at::Tensor& mask, int64_t blocks) {
     const auto q = q_in.contiguous(), k = k_in.contiguous(), v = v_in.contiguous();
@@ -224,21 +249,21 @@ struct CausalBlockAttentionFunction : public torch::autograd::Function<CausalBlo
     const Matrices Q(q, "q"), K(k, "k"), V(v, "v"), O(out, "out");
     variable_list saved = {q, k, v};
     for (int64_t b = 0; b < m.batch; ++b) {
-      const auto mask_b = mask[mask.size(0) == 1 ? 0 : b][0];  // (T, T)
+      const auto mask_b = mask.numel() > 0 ? mask[mask.size(0) == 1 ? 0 : b][0] : mask;  // (T, T) or empty
       for (int64_t i = 0; i < m.blocks; ++i) {
         const int64_t r0 = m.begin(i), rows = m.begin(i + 1) - r0, keys = r0 + rows;
         auto probs = at::empty({m.heads, rows, keys}, q.options());  // scores, then probabilities
         const Matrices P(probs, "scores");
-        for (int64_t h = 0; h < m.heads; ++h) {  // (rows, d)·(d, keys)
+        parallel_gemms(m.heads, [&](int64_t h) {  // (rows, d)·(d, keys)
           gemm_rows(false, true, rows, keys, m.d, 1.0f, Q.at({b, h, r0}), Q.ld(), K.at({b, h / m.rep}),
                     K.ld(), 0.0f, P.at({h}), P.ld());
-        }
-        probs.add_(mask_b.narrow(0, r0, rows).narrow(1, 0, keys).to(at::kFloat));
+        });
+        if (mask_b.numel() > 0) probs.add_(mask_b.narrow(0, r0, rows).narrow(1, 0, keys).to(at::kFloat));
         at::_softmax_out(probs, probs, -1, false);
-        for (int64_t h = 0; h < m.heads; ++h) {  // (rows, keys)·(keys, d)
+        parallel_gemms(m.heads, [&](int64_t h) {  // (rows, keys)·(keys, d)
           gemm_rows(false, false, rows, m.d, keys, 1.0f, P.at({h}), P.ld(), V.at({b, h / m.rep}), V.ld(), 0.0f,
                     O.at({b, h, r0}), O.ld());
-        }
+        });
         saved.push_back(probs);
       }
     }
@@ -264,21 +289,19 @@ struct CausalBlockAttentionFunction : public torch::autograd::Function<CausalBlo
         const Matrices P(probs, "probs"), dP(dprobs, "dprobs");
         // dK, dV: written (beta 0) by the last block's first head per kv head, added to after.
         auto beta = [&](int64_t h) { return i == m.blocks - 1 && h % m.rep == 0 ? 0.0f : 1.0f; };
-        for (int64_t h = 0; h < m.heads; ++h) {
-          const int64_t hk = h / m.rep;
+        for_each_head_of_kv_head(m, [&](int64_t h, int64_t hk) {
           gemm_rows(false, true, rows, keys, m.d, 1.0f, dO.at({b, h, r0}), dO.ld(), V.at({b, hk}), V.ld(),
                     0.0f, dP.at({h}), dP.ld());                                   // dP = dO·Vᵀ
           gemm_rows(true, false, keys, m.d, rows, 1.0f, P.at({h}), P.ld(), dO.at({b, h, r0}), dO.ld(), beta(h),
                     dV.at({b, hk}), dV.ld());                                     // dV[0, keys) (+)= Pᵀ·dO
-        }
+        });
         at::_softmax_backward_data_out(dprobs, dprobs, probs, -1, at::kFloat);  // dS, in place
-        for (int64_t h = 0; h < m.heads; ++h) {
-          const int64_t hk = h / m.rep;
+        for_each_head_of_kv_head(m, [&](int64_t h, int64_t hk) {
           gemm_rows(false, false, rows, m.d, keys, 1.0f, dP.at({h}), dP.ld(), K.at({b, hk}), K.ld(), 0.0f,
-                    dQ.at({b, h, r0}), dQ.ld());                           // dQ = dS·K
+                    dQ.at({b, h, r0}), dQ.ld());                                  // dQ = dS·K
           gemm_rows(true, false, keys, m.d, rows, 1.0f, dP.at({h}), dP.ld(), Q.at({b, h, r0}), Q.ld(), beta(h),
                     dK.at({b, hk}), dK.ld());                                     // dK[0, keys) (+)= dSᵀ·Q
-        }
+        });
       }
     }
     return {dq, dk, dv, at::Tensor(), at::Tensor()};
@@ -316,7 +339,15 @@ at::Tensor causal_attention(const at::Tensor& q, const at::Tensor& k, const at::
               "causal attention: mask {} does not cover {} queries x {} keys", shape_str(mask.sizes()), t, k.size(2));
   const bool fp32 = q.scalar_type() == at::kFloat && k.scalar_type() == at::kFloat && v.scalar_type() == at::kFloat;
   if (!fp32 || !fused(Kernel::causal_blocks) || blocks <= 1 || t < blocks) return eager_attention(q, k, v, mask);
-  return CausalBlockAttentionFunction::apply(q, k, v, mask, blocks);
+  return BlockAttentionFunction::apply(q, k, v, mask, blocks);
+}
+
+at::Tensor full_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v) {
+  MOTIF_CHECK(q.size(1) % k.size(1) == 0, "attention: {} query heads are not a multiple of {} kv heads", q.size(1),
+              k.size(1));
+  const bool fp32 = q.scalar_type() == at::kFloat && k.scalar_type() == at::kFloat && v.scalar_type() == at::kFloat;
+  if (!fp32 || !fused(Kernel::vision_attention) || k.size(2) != q.size(2)) return eager_attention(q, k, v, {});
+  return BlockAttentionFunction::apply(q, k, v, at::empty({0}, q.options()), 1);
 }
 
 at::Tensor grouped_prefix_attention(const at::Tensor& q, const at::Tensor& own_k, const at::Tensor& own_v,

@@ -28,6 +28,10 @@ at::Tensor eager_attention(const at::Tensor& q, const at::Tensor& k, const at::T
 // Otherwise, or with blocks <= 1: eager_attention.
 at::Tensor causal_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v, const at::Tensor& mask,
                             int64_t blocks);
+// Bidirectional attention without a mask (CLIP's tower): q [B, H, T, d]; k, v [B, Hkv, T, d] ->
+// [B, T, H·d]. fp32 with the fused kernels: one autograd Function on raw GEMMs, heads side by side
+// on one thread each; otherwise eager_attention.
+at::Tensor full_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v);
 // The row blocks worth it for T queries: T / 128, 1 to 8 (none below 256 positions).
 int64_t causal_blocks(int64_t seq_len);
 

@@ -31,7 +31,7 @@ at::Tensor ClipEncoderLayerImpl::forward(const at::Tensor& x) {
   auto q = heads(q_proj->forward(h) * scale);
   auto k = heads(k_proj->forward(h));
   auto v = heads(v_proj->forward(h));
-  auto attn = eager_attention(q, k, v, {});  // (B, T, H·d): softmax(q·kᵀ)·v, no mask
+  auto attn = full_attention(q, k, v);  // (B, T, H·d): softmax(q·kᵀ)·v, no mask
   auto y = x + out_proj->forward(attn);
   auto m = fc1->forward(layer_norm2->forward(y));
   m = quick_gelu ? m * at::sigmoid(1.702 * m) : at::gelu(m);

@@ -279,7 +279,7 @@ TEST_P(CausalBlocks, EqualEagerAttentionForwardAndBackward) {
   for (const int64_t blocks : {2, 3, 7}) {
     const auto out = causal_attention(q.transpose(1, 2), k.transpose(1, 2), v.transpose(1, 2), mask, blocks);
     ASSERT_NE(out.grad_fn(), nullptr);
-    EXPECT_THAT(out.grad_fn()->name(), ::testing::HasSubstr("CausalBlockAttentionFunction"));
+    EXPECT_THAT(out.grad_fn()->name(), ::testing::HasSubstr("BlockAttentionFunction"));
     const std::string what = fmt::format("blocks {} {} padding", blocks, left_padding ? "left" : "right");
     EXPECT_TRUE(test::all_close(what + " out", out * valid_rows, ref * valid_rows, 1e-5));
     const auto grads = torch::autograd::grad({out}, {q, k, v}, {upstream});
@@ -294,6 +294,31 @@ TEST_P(CausalBlocks, EqualEagerAttentionForwardAndBackward) {
 
 INSTANTIATE_TEST_SUITE_P(Padding, CausalBlocks, ::testing::Values(false, true),
                          [](const auto& info) { return info.param ? "Left" : "Right"; });
+
+// CLIP's bidirectional attention (no mask) on the block kernel: equal to eager attention forward
+// and backward, grouped-query heads too; the reference kernel set takes eager attention itself.
+TEST(FullAttention, EqualsEagerAttentionForwardAndBackward) {
+  at::manual_seed(4);
+  const int64_t batch = 2, heads = 4, kv_heads = 2, t = 77, d = 16;
+  auto q = at::randn({batch, heads, t, d}).requires_grad_(true);
+  auto k = at::randn({batch, kv_heads, t, d}).requires_grad_(true);
+  auto v = at::randn({batch, kv_heads, t, d}).requires_grad_(true);
+  auto upstream = at::randn({batch, t, heads * d});
+  const auto ref = eager_attention(q, k, v, {});
+  const auto ref_grads = torch::autograd::grad({ref}, {q, k, v}, {upstream});
+  const auto out = full_attention(q, k, v);
+  ASSERT_NE(out.grad_fn(), nullptr);
+  EXPECT_THAT(out.grad_fn()->name(), ::testing::HasSubstr("BlockAttentionFunction"));
+  EXPECT_TRUE(test::all_close("out", out, ref, 1e-5));
+  const auto grads = torch::autograd::grad({out}, {q, k, v}, {upstream});
+  EXPECT_TRUE(test::all_close("dq", grads[0], ref_grads[0], 2e-5));
+  EXPECT_TRUE(test::all_close("dk", grads[1], ref_grads[1], 2e-5));
+  EXPECT_TRUE(test::all_close("dv", grads[2], ref_grads[2], 2e-5));
+  ScopedKernels reference(KernelSet::without(Kernel::vision_attention));
+  const auto eager = full_attention(q, k, v);
+  EXPECT_THAT(eager.grad_fn()->name(), ::testing::Not(::testing::HasSubstr("BlockAttentionFunction")));
+  EXPECT_TRUE(torch::equal(eager, ref));
+}
 
 }  // namespace
 }  // namespace motif::model
