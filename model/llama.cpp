@@ -65,23 +65,46 @@ at::Tensor LlamaAttentionImpl::forward(const at::Tensor& h, const at::Tensor& co
   // The 1/sqrt(d) of the scores, applied to the (T x d) queries instead of the (T x S) scores.
   const double scale = 1.0 / std::sqrt(static_cast<double>(head_dim));
   auto q = rope_rows(q_proj->forward(hq).view({batch, q_len, n_heads, head_dim}), cos_q, sin_q, scale).transpose(1, 2);
-  at::Tensor out;  // (B, Tq, H·d)
-  if (ctx.grouped) {
-    MOTIF_CHECK(ctx.prefix != nullptr, "grouped attention needs a prefix");
-    out = grouped_prefix_attention(q, k, v, m, ctx.prefix->k, ctx.prefix->v, ctx.prefix_bias);
-  } else {
-    if (ctx.prefix != nullptr) {
-      // Prefix [1 or B, Hkv, Tp, d] in front of every row's own keys.
-      k = at::cat({ctx.prefix->k.expand({batch, -1, -1, -1}), k}, 2);
-      v = at::cat({ctx.prefix->v.expand({batch, -1, -1, -1}), v}, 2);
-    }
-    if (ctx.causal && !ctx.query_index.defined()) {
-      out = causal_attention(q, k, v, m, causal_blocks(q_len));
-    } else {
-      out = eager_attention(q, k, v, m);
-    }
+  if (ctx.prefix != nullptr) {
+    // Prefix [1 or B, Hkv, Tp, d] in front of every row's own keys.
+    k = at::cat({ctx.prefix->k.expand({batch, -1, -1, -1}), k}, 2);
+    v = at::cat({ctx.prefix->v.expand({batch, -1, -1, -1}), v}, 2);
   }
+  const auto out = ctx.causal && !ctx.query_index.defined() ? causal_attention(q, k, v, m, causal_blocks(q_len))
+                                                            : eager_attention(q, k, v, m);  // (B, Tq, H·d)
   return o_proj->forward(out);
+}
+
+at::Tensor LlamaAttentionImpl::forward_two_part(const at::Tensor& h, const TwoPartLayout& p, bool last) {
+  const int64_t n = h.size(0), np = p.prefix_rows(), nc = p.cont_rows();
+  MOTIF_CHECK(n == np + nc, "two-part attention: {} rows for {} prefix + {} continuation rows", n, np, nc);
+  // Rows [from, from + b·t) of x [N, heads, d] -> (b, heads, t, d), a view.
+  auto part = [](const at::Tensor& x, int64_t from, int64_t b, int64_t t) {
+    return x.narrow(0, from, b * t).view({b, t, x.size(1), x.size(2)}).transpose(1, 2);
+  };
+  auto k = rope_rows(k_proj->forward(h).view({1, n, n_kv_heads, head_dim}), p.cos, p.sin, 1.0)[0];  // (N, Hkv, d)
+  auto v = v_proj->forward(h).view({n, n_kv_heads, head_dim});
+  const auto kp = part(k, 0, p.groups, p.prefix_len), vp = part(v, 0, p.groups, p.prefix_len);
+  const auto kc = part(k, np, p.rows, p.cont_len), vc = part(v, np, p.rows, p.cont_len);
+  const double scale = 1.0 / std::sqrt(static_cast<double>(head_dim));
+  if (last) {  // the answer rows' queries only; the prefix needs nothing more from this layer
+    const int64_t r = p.rows;
+    auto q = rope_rows(q_proj->forward(h.index_select(0, p.answer_rows)).view({r, 1, n_heads, head_dim}),
+                       p.cos[0].index_select(0, p.answer_rows).unsqueeze(1),
+                       p.sin[0].index_select(0, p.answer_rows).unsqueeze(1), scale)
+                 .transpose(1, 2);                                                   // (R, H, 1, d)
+    auto index = p.answer_positions.view({r, 1, 1, 1}).expand({r, 1, 1, p.cont_len});
+    auto mask = p.cont_mask.gather(2, index);                                       // (R, 1, 1, Tc)
+    auto out = grouped_prefix_attention(q, kc, vc, mask, kp, vp, p.prefix_bias);    // (R, 1, H·d)
+    return o_proj->forward(out.reshape({r, n_heads * head_dim}));
+  }
+  auto q = rope_rows(q_proj->forward(h).view({1, n, n_heads, head_dim}), p.cos, p.sin, scale)[0];  // (N, H, d)
+  auto out_p = causal_attention(part(q, 0, p.groups, p.prefix_len), kp, vp, p.prefix_mask,
+                                causal_blocks(p.prefix_len));                       // (G, Tp, H·d)
+  auto out_c = grouped_prefix_attention(part(q, np, p.rows, p.cont_len), kc, vc, p.cont_mask, kp, vp,
+                                        p.prefix_bias);                             // (R, Tc, H·d)
+  const int64_t width = n_heads * head_dim;
+  return o_proj->forward(at::cat({out_p.reshape({np, width}), out_c.reshape({nc, width})}));
 }
 
 LlamaMLPImpl::LlamaMLPImpl(const LlamaConfig& c, const at::TensorOptions& o) {
@@ -110,6 +133,12 @@ at::Tensor LlamaDecoderLayerImpl::forward(const at::Tensor& x, const at::Tensor&
   return h + mlp->forward(post_attention_layernorm->forward(h));
 }
 
+at::Tensor LlamaDecoderLayerImpl::forward_two_part(const at::Tensor& x, const TwoPartLayout& p, bool last) {
+  const auto residual = last ? x.index_select(0, p.answer_rows) : x;
+  auto h = residual + self_attn->forward_two_part(input_layernorm->forward(x), p, last);
+  return h + mlp->forward(post_attention_layernorm->forward(h));
+}
+
 LlamaModelImpl::LlamaModelImpl(const LlamaConfig& c, const at::TensorOptions& o) : config(c) {
   auto embed = register_module("embed_tokens", std::make_shared<torch::nn::Module>("Embedding"));
   embed_tokens_weight = make_param(*embed, "weight", {c.vocab_size, c.hidden_size}, o);
@@ -130,12 +159,10 @@ at::Tensor LlamaModelImpl::forward(const at::Tensor& inputs_embeds, const at::Te
     const bool last = i + 1 == layer_list.size();
     LayerContext ctx;
     ctx.prefix = opts.prefix != nullptr ? &(*opts.prefix)[i] : nullptr;
-    ctx.grouped = opts.grouped_prefix;
-    ctx.prefix_bias = opts.prefix_bias;
     if (last) ctx.query_index = opts.last_layer_query;
     ctx.causal = opts.causal && ctx.prefix == nullptr;
     LayerKV per_row;  // the prefix rows each batch row continues (gradients scatter back)
-    if (ctx.prefix != nullptr && !ctx.grouped && opts.prefix_rows.defined()) {
+    if (ctx.prefix != nullptr && opts.prefix_rows.defined()) {
       per_row = {ctx.prefix->k.index_select(0, opts.prefix_rows), ctx.prefix->v.index_select(0, opts.prefix_rows)};
       ctx.prefix = &per_row;
     }
@@ -166,6 +193,23 @@ at::Tensor LlamaModelImpl::forward(const at::Tensor& inputs_embeds, const at::Te
   h = norm->forward(h);
   tap(opts.taps, "final_norm_output", h);
   return h;
+}
+
+at::Tensor LlamaModelImpl::forward_two_part(const at::Tensor& inputs_embeds, const TwoPartLayout& layout,
+                                            bool checkpoint_layers) {
+  auto h = inputs_embeds;
+  for (size_t i = 0; i < layer_list.size(); ++i) {
+    const bool last = i + 1 == layer_list.size();
+    auto& layer = layer_list[i];
+    if (checkpoint_layers && at::GradMode::is_enabled()) {
+      // The recomputation runs in backward, after this loop: the layout by value.
+      h = checkpointed([layer, layout, last](const at::Tensor& x) mutable { return layer->forward_two_part(x, layout, last); },
+                       h);
+    } else {
+      h = layer->forward_two_part(h, layout, last);
+    }
+  }
+  return norm->forward(h);
 }
 
 LlamaForCausalLMImpl::LlamaForCausalLMImpl(const LlamaConfig& c, const at::TensorOptions& o) {

@@ -29,28 +29,41 @@ using KVCache = std::vector<LayerKV>;
 
 // What a layer's queries see besides their own segment, and which queries it computes.
 struct LayerContext {
-  const LayerKV* prefix = nullptr;  // keys/values before the segment: [1 or B, Hkv, Tp, d], or
-                                    // [G, Hkv, Tp, d] when grouped
-  bool grouped = false;             // rows in G consecutive blocks of B/G rows, block g continuing
-                                    // prefix row g (model/attention.h); the mask then covers the
-                                    // segment's own keys only, [B, 1, T, T]
-  at::Tensor prefix_bias;           // grouped: additive [G, 1, 1, Tp] on the prefix keys, or
-                                    // undefined when every prefix key is visible
+  const LayerKV* prefix = nullptr;  // keys/values before the segment: [1 or B, Hkv, Tp, d]
   at::Tensor query_index;           // [B] int64: compute only row b's position query_index[b]
                                     // (output [B, 1, D]); keys/values still use every position
   bool causal = false;              // no prefix, and the mask hides every key after its query
                                     // (causal_attention may skip those blocks)
 };
 
+// Shared-prefix groups in one pass per layer (forward_shared_prefix): the G prefixes' rows [G·Tp]
+// and then the R = G·K continuations' rows [R·Tc] side by side as one [N, D] batch, so every
+// linear, norm and the MLP run once over N = G·Tp + R·Tc rows (larger, faster GEMMs than two
+// passes); the attention runs per part: causal over each prefix, and each continuation over its
+// group's prefix keys/values plus (causally) its own (grouped_prefix_attention).
+struct TwoPartLayout {
+  int64_t groups = 0, prefix_len = 0;  // G, Tp
+  int64_t rows = 0, cont_len = 0;      // R (a multiple of G: K per group, in order), Tc
+  at::Tensor prefix_mask;              // additive [G, 1, Tp, Tp], causal_mask of the prefixes
+  at::Tensor cont_mask;                // additive [R, 1, Tc, Tc], causal_mask of the continuations
+  at::Tensor prefix_bias;              // additive [G, 1, 1, Tp], or undefined (no prefix padding)
+  at::Tensor cos, sin;                 // [1, N, head_dim]: the prefix positions, then the continuations'
+  at::Tensor answer_rows;              // [R] int64: each continuation's answer row among the N
+  at::Tensor answer_positions;         // [R] int64: the same, as an index into its continuation
+  int64_t prefix_rows() const { return groups * prefix_len; }
+  int64_t cont_rows() const { return rows * cont_len; }
+};
+
 class LlamaAttentionImpl : public torch::nn::Module {
  public:
   LlamaAttentionImpl(const LlamaConfig& config, const at::TensorOptions& options);
-  // h [B, T, D]; cos/sin [B, T, head_dim]; mask additive [B, 1, T, Tp + T] ([B, 1, T, T] when
-  // grouped) -> [B, T or 1, D]. Writes this segment's keys/values to *kv_out when given.
+  // h [B, T, D]; cos/sin [B, T, head_dim]; mask additive [B, 1, T, Tp + T] -> [B, T or 1, D]. Writes this segment's keys/values to *kv_out when given.
   at::Tensor forward(const at::Tensor& h, const at::Tensor& cos, const at::Tensor& sin,
                      const at::Tensor& mask, const LayerContext& context, LayerKV* kv_out);
   // Only this segment's keys (after RoPE) and values [B, Hkv, T, d], as forward writes to kv_out.
   LayerKV keys_values(const at::Tensor& h, const at::Tensor& cos, const at::Tensor& sin);
+  // TwoPartLayout: h [N, D] (normed) -> [N, D], or [R, D] (the answer rows' queries only) when `last`.
+  at::Tensor forward_two_part(const at::Tensor& h, const TwoPartLayout& layout, bool last);
   Linear q_proj{nullptr}, k_proj{nullptr}, v_proj{nullptr}, o_proj{nullptr};
   int64_t n_heads, n_kv_heads, head_dim;
 };
@@ -69,6 +82,8 @@ class LlamaDecoderLayerImpl : public torch::nn::Module {
   LlamaDecoderLayerImpl(const LlamaConfig& config, const at::TensorOptions& options);
   at::Tensor forward(const at::Tensor& x, const at::Tensor& cos, const at::Tensor& sin,
                      const at::Tensor& mask, const LayerContext& context, LayerKV* kv_out);
+  // TwoPartLayout: x [N, D] -> [N, D], or [R, D] (the answer rows) when `last`.
+  at::Tensor forward_two_part(const at::Tensor& x, const TwoPartLayout& layout, bool last);
   LlamaAttention self_attn{nullptr};
   LlamaMLP mlp{nullptr};
   RMSNorm input_layernorm{nullptr}, post_attention_layernorm{nullptr};
@@ -79,9 +94,6 @@ struct DecoderOptions {
   const KVCache* prefix = nullptr;  // keys/values of a prefix the inputs continue
   at::Tensor prefix_rows;           // [B] int64: row b continues prefix row prefix_rows[b]
                                     // (undefined: the prefix has 1 row, or B rows in order)
-  bool grouped_prefix = false;      // the prefix has G rows and the batch G consecutive blocks of
-                                    // B/G rows (LayerContext.grouped); mask [B, 1, T, T]
-  at::Tensor prefix_bias;           // with grouped_prefix: [G, 1, 1, Tp] additive, or undefined
   at::Tensor last_layer_query;      // [B] int64: answer-only last layer, just this position per
                                     // row; forward then returns [B, 1, D]
   KVCache* kv_out = nullptr;        // receives this call's keys/values per layer
@@ -100,6 +112,9 @@ class LlamaModelImpl : public torch::nn::Module {
   // -> final-norm hidden states [B, T, D] ([B, 1, D] with last_layer_query)
   at::Tensor forward(const at::Tensor& inputs_embeds, const at::Tensor& position_ids,
                      const at::Tensor& mask, const DecoderOptions& opts = {});
+  // TwoPartLayout: inputs_embeds [N, D] -> final-norm hidden states of the answer rows [R, D].
+  at::Tensor forward_two_part(const at::Tensor& inputs_embeds, const TwoPartLayout& layout,
+                              bool checkpoint_layers = false);
   LlamaConfig config;
   torch::nn::ModuleList layers{nullptr};
   std::vector<LlamaDecoderLayer> layer_list;

@@ -9,6 +9,10 @@
 // Usage:
 //   SharedPrefixInputs in{prefix_ids, prefix_mask, pixel_values, {}, cont_ids, cont_mask, groups, pos};
 //   auto logits = forward_shared_prefix(*model, in).logits;   // [R, V] at pos (continuation index)
+//
+// Regular groups (K consecutive rows per group, MotIF's 11) run the prefixes and continuations in
+// one pass per layer (model/llama.h: TwoPartLayout); others run the prefixes first, then the
+// continuations against a per-row copy of their prefix keys/values.
 #pragma once
 
 #include <ATen/core/Tensor.h>
@@ -29,7 +33,9 @@ struct SharedPrefixInputs {
 };
 
 struct SharedPrefixOptions {
-  bool checkpoint_layers = false;  // continuation layers only when the prefix needs no gradient
+  bool checkpoint_layers = false;  // recompute each layer in backward: folded groups every layer
+                                   // (prefix and continuations); per-row prefixes the
+                                   // continuation layers when the prefix needs no gradient
   bool fold_groups = true;         // rows in equal consecutive blocks per group: attend to the
                                    // prefix with one GEMM per group (else copy it per row)
 };

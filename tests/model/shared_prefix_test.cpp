@@ -199,11 +199,16 @@ TEST(SharedPrefix, FixtureWithLoraEqualGroupsFoldedMatchesUnshared) {
   expect_shared_equals_plain(model, cs, 1e-5, 2 * 7 * 2 + 4, per_row);
 }
 
+// Folded groups run prefixes and continuations in one pass per layer (TwoPartLayout); with
+// gradient checkpointing each such layer is recomputed whole in backward.
 TEST(SharedPrefix, RandomGqaEqualGroupsFoldedEverythingTrainable) {
   auto model = random_gqa_model(6);  // folded rows span the kv heads' repeated query heads
   const auto& config = model->config;
   const auto cs = make_case(config, {5, 11, 8}, {3, 3, 3}, 14);
   expect_shared_equals_plain(model, cs, 1e-5, 20);
+  SharedPrefixOptions checkpointed;
+  checkpointed.checkpoint_layers = true;
+  expect_shared_equals_plain(model, cs, 1e-5, 20, checkpointed);
 }
 
 // Prefixes of one length: no padding bias at all (the folded kernel's "no bias" input).
