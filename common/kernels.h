@@ -18,6 +18,7 @@ enum class Kernel {
   grouped_attention,   // model/attention.cpp: shared-prefix groups' attention as one Function
   causal_blocks,       // model/attention.cpp: causal self-attention skipping masked key blocks
   vision_attention,    // model/attention.cpp: the CLIP tower's attention on raw GEMMs, heads side by side
+  shared_input_linears,  // model/shared_input_linears.h: q,k,v and gate,up (and their LoRA) as one product
   small_gemm_threads,  // common/blas_threads.h: small GEMMs on one thread
   onednn_gemm,         // common/blas_gemm.h, common/fp32_gemm.h: fp32 products on oneDNN (else at::mm / BLAS)
   count

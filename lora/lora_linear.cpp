@@ -93,6 +93,11 @@ void LoraDelta::add_to(at::Tensor& y, const at::Tensor& x) {
   y = LoraAddFunction::apply(y, branch_input(x), a_->weight, b_->weight, scaling_);
 }
 
+std::optional<model::LowRankFactors> LoraDelta::low_rank() const {
+  if (dropout_ > 0.0 && is_training()) return std::nullopt;
+  return model::LowRankFactors{a_->weight, b_->weight, scaling_};
+}
+
 at::Tensor LoraDelta::delta_weight() const {
   return at::matmul(b_->weight.detach(), a_->weight.detach()) * scaling_;  // [out, r]·[r, in]
 }

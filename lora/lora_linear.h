@@ -33,6 +33,8 @@ class LoraDelta : public model::LinearDelta {
   // scaling): no [N, out] temporaries for the product, the scaling and the sum; all GEMMs on one
   // BLAS thread (common/blas_threads.h). fp32 only; other dtypes add forward(x).
   void add_to(at::Tensor& y, const at::Tensor& x) override;
+  // A, B and the scaling, unless dropout is active (training with dropout > 0).
+  std::optional<model::LowRankFactors> low_rank() const override;
   // scaling · B·A [out, in] in fp32 (what merge adds to W).
   at::Tensor delta_weight() const;
 

@@ -7,13 +7,24 @@
 #include <torch/nn/pimpl.h>
 
 #include <memory>
+#include <optional>
 
 namespace motif::model {
+
+// A delta that is exactly scaling·(x·Aᵀ)·Bᵀ on the fp32 input: its factors, so that several
+// Linears reading one input can share the products (model/shared_input_linears.h).
+struct LowRankFactors {
+  at::Tensor a;  // [r, in]
+  at::Tensor b;  // [out, r]
+  double scaling = 1.0;
+};
 
 // Something added to a Linear's output, computed from its input (LoRA's scaling·B·A·dropout(x)).
 class LinearDelta {
  public:
   virtual ~LinearDelta() = default;
+  // The factors when the delta is a plain low-rank product right now (LoRA without active dropout).
+  virtual std::optional<LowRankFactors> low_rank() const { return std::nullopt; }
   virtual at::Tensor forward(const at::Tensor& x) = 0;
   // y [N, out] += delta(x [N, in]), in place; y is the base output (nothing saved it for backward).
   virtual void add_to(at::Tensor& y, const at::Tensor& x) { y.add_(forward(x)); }

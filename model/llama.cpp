@@ -8,6 +8,7 @@
 #include "model/attention.h"
 #include "model/gradient_checkpoint.h"
 #include "model/rotary.h"
+#include "model/shared_input_linears.h"
 
 namespace motif::model {
 namespace {
@@ -78,14 +79,23 @@ at::Tensor LlamaAttentionImpl::forward(const at::Tensor& h, const at::Tensor& co
 at::Tensor LlamaAttentionImpl::forward_two_part(const at::Tensor& h, const TwoPartLayout& p, bool last) {
   const int64_t n = h.size(0), np = p.prefix_rows(), nc = p.cont_rows();
   MOTIF_CHECK(n == np + nc, "two-part attention: {} rows for {} prefix + {} continuation rows", n, np, nc);
-  // Rows [from, from + b·t) of x [N, heads, d] -> (b, heads, t, d), a view.
-  auto part = [](const at::Tensor& x, int64_t from, int64_t b, int64_t t) {
-    return x.narrow(0, from, b * t).view({b, t, x.size(1), x.size(2)}).transpose(1, 2);
+  // x [N, heads, d] -> its prefix rows as (G, heads, Tp, d) and continuation rows as (R, heads, Tc, d),
+  // views. split, not two narrows: its backward concatenates the parts' gradients instead of
+  // zero-filling a full-size gradient per part and adding them.
+  auto parts = [&](const at::Tensor& x) {
+    const auto rows = at::split_with_sizes(x, {np, nc}, 0);
+    return std::pair{rows[0].view({p.groups, p.prefix_len, x.size(1), x.size(2)}).transpose(1, 2),
+                     rows[1].view({p.rows, p.cont_len, x.size(1), x.size(2)}).transpose(1, 2)};
   };
-  auto k = rope_rows(k_proj->forward(h).view({1, n, n_kv_heads, head_dim}), p.cos, p.sin, 1.0)[0];  // (N, Hkv, d)
-  auto v = v_proj->forward(h).view({n, n_kv_heads, head_dim});
-  const auto kp = part(k, 0, p.groups, p.prefix_len), vp = part(v, 0, p.groups, p.prefix_len);
-  const auto kc = part(k, np, p.rows, p.cont_len), vc = part(v, np, p.rows, p.cont_len);
+  // q, k, v (only k, v in the last layer) as one product over every row.
+  auto projections = last ? shared_input_linears({k_proj.get(), v_proj.get()}, h)
+                          : shared_input_linears({k_proj.get(), v_proj.get(), q_proj.get()}, h);
+  // (1, N, ·, d) -> (N, ·, d) by view, not [0]: select's backward zero-fills and copies.
+  auto k = rope_rows(projections[0].view({1, n, n_kv_heads, head_dim}), p.cos, p.sin, 1.0)
+               .view({n, n_kv_heads, head_dim});
+  auto v = projections[1].view({n, n_kv_heads, head_dim});
+  const auto [kp, kc] = parts(k);
+  const auto [vp, vc] = parts(v);
   const double scale = 1.0 / std::sqrt(static_cast<double>(head_dim));
   if (last) {  // the answer rows' queries only; the prefix needs nothing more from this layer
     const int64_t r = p.rows;
@@ -98,11 +108,10 @@ at::Tensor LlamaAttentionImpl::forward_two_part(const at::Tensor& h, const TwoPa
     auto out = grouped_prefix_attention(q, kc, vc, mask, kp, vp, p.prefix_bias);    // (R, 1, H·d)
     return o_proj->forward(out.reshape({r, n_heads * head_dim}));
   }
-  auto q = rope_rows(q_proj->forward(h).view({1, n, n_heads, head_dim}), p.cos, p.sin, scale)[0];  // (N, H, d)
-  auto out_p = causal_attention(part(q, 0, p.groups, p.prefix_len), kp, vp, p.prefix_mask,
-                                causal_blocks(p.prefix_len));                       // (G, Tp, H·d)
-  auto out_c = grouped_prefix_attention(part(q, np, p.rows, p.cont_len), kc, vc, p.cont_mask, kp, vp,
-                                        p.prefix_bias);                             // (R, Tc, H·d)
+  const auto [qp, qc] = parts(
+      rope_rows(projections[2].view({1, n, n_heads, head_dim}), p.cos, p.sin, scale).view({n, n_heads, head_dim}));
+  auto out_p = causal_attention(qp, kp, vp, p.prefix_mask, causal_blocks(p.prefix_len));          // (G, Tp, H·d)
+  auto out_c = grouped_prefix_attention(qc, kc, vc, p.cont_mask, kp, vp, p.prefix_bias);          // (R, Tc, H·d)
   const int64_t width = n_heads * head_dim;
   return o_proj->forward(at::cat({out_p.reshape({np, width}), out_c.reshape({nc, width})}));
 }
@@ -114,7 +123,8 @@ LlamaMLPImpl::LlamaMLPImpl(const LlamaConfig& c, const at::TensorOptions& o) {
 }
 
 at::Tensor LlamaMLPImpl::forward(const at::Tensor& h) {
-  return down_proj->forward(at::silu(gate_proj->forward(h)) * up_proj->forward(h));
+  const auto gate_up = shared_input_linears({gate_proj.get(), up_proj.get()}, h);
+  return down_proj->forward(at::silu(gate_up[0]) * gate_up[1]);
 }
 
 LlamaDecoderLayerImpl::LlamaDecoderLayerImpl(const LlamaConfig& c, const at::TensorOptions& o) {

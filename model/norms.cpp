@@ -2,6 +2,7 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -50,6 +51,9 @@ float inverse_rms(const float* x, int64_t d, float eps) {
   return 1.0f / std::sqrt(variance + eps);
 }
 
+// Rows per parallel task (and per partial sum of dW).
+constexpr int64_t kRowGrain = 128;
+
 struct RmsNormFunction : public torch::autograd::Function<RmsNormFunction> {
   // x [rows, d] contiguous fp32, weight [d] fp32.
   static at::Tensor forward(AutogradContext* ctx, const at::Tensor& x, const at::Tensor& weight, double eps) {
@@ -58,13 +62,15 @@ struct RmsNormFunction : public torch::autograd::Function<RmsNormFunction> {
     auto inv = at::empty({rows}, x.options());
     const float *xp = x.data_ptr<float>(), *w = weight.data_ptr<float>();
     float *yp = y.data_ptr<float>(), *ip = inv.data_ptr<float>();
-    for (int64_t r = 0; r < rows; ++r) {
-      const float* xr = xp + r * d;
-      float* yr = yp + r * d;
-      const float k = inverse_rms(xr, d, static_cast<float>(eps));
-      ip[r] = k;
-      for (int64_t i = 0; i < d; ++i) yr[i] = w[i] * (xr[i] * k);
-    }
+    at::parallel_for(0, rows, kRowGrain, [&](int64_t begin, int64_t end) {
+      for (int64_t r = begin; r < end; ++r) {
+        const float* xr = xp + r * d;
+        float* yr = yp + r * d;
+        const float k = inverse_rms(xr, d, static_cast<float>(eps));
+        ip[r] = k;
+        for (int64_t i = 0; i < d; ++i) yr[i] = w[i] * (xr[i] * k);
+      }
+    });
     ctx->save_for_backward({x, weight, inv});
     return y;
   }
@@ -81,26 +87,40 @@ struct RmsNormFunction : public torch::autograd::Function<RmsNormFunction> {
     if (ctx->needs_input_grad(0)) {
       dx = at::empty_like(x);
       float* dp = dx.data_ptr<float>();
-      std::vector<float> dn(static_cast<size_t>(d));
-      for (int64_t r = 0; r < rows; ++r) {
-        const float *xr = xp + r * d, *gr = gp + r * d;
-        float* dr = dp + r * d;
-        for (int64_t i = 0; i < d; ++i) dn[i] = gr[i] * w[i];
-        const float k = ip[r];
-        const float c = static_cast<float>(dot8(dn.data(), xr, d) * k * k * k / static_cast<double>(d));
-        for (int64_t i = 0; i < d; ++i) dr[i] = k * dn[i] - xr[i] * c;
-      }
+      at::parallel_for(0, rows, kRowGrain, [&](int64_t begin, int64_t end) {
+        std::vector<float> dn(static_cast<size_t>(d));
+        for (int64_t r = begin; r < end; ++r) {
+          const float *xr = xp + r * d, *gr = gp + r * d;
+          float* dr = dp + r * d;
+          for (int64_t i = 0; i < d; ++i) dn[i] = gr[i] * w[i];
+          const float k = ip[r];
+          const float c = static_cast<float>(dot8(dn.data(), xr, d) * k * k * k / static_cast<double>(d));
+          for (int64_t i = 0; i < d; ++i) dr[i] = k * dn[i] - xr[i] * c;
+        }
+      });
     }
     if (ctx->needs_input_grad(1)) {
-      std::vector<double> acc(static_cast<size_t>(d), 0.0);
-      for (int64_t r = 0; r < rows; ++r) {
-        const float *xr = xp + r * d, *gr = gp + r * d;
-        const float k = ip[r];
-        for (int64_t i = 0; i < d; ++i) acc[i] += static_cast<double>(gr[i]) * (xr[i] * k);
-      }
+      // Partial sums over fixed chunks of rows (in parallel), added in chunk order: the same bits
+      // on any thread count.
+      const int64_t chunks = (rows + kRowGrain - 1) / kRowGrain;
+      std::vector<double> partial(static_cast<size_t>(chunks * d), 0.0);
+      at::parallel_for(0, chunks, 1, [&](int64_t begin, int64_t end) {
+        for (int64_t c = begin; c < end; ++c) {
+          double* acc = partial.data() + c * d;
+          for (int64_t r = c * kRowGrain; r < std::min(rows, (c + 1) * kRowGrain); ++r) {
+            const float *xr = xp + r * d, *gr = gp + r * d;
+            const float k = ip[r];
+            for (int64_t i = 0; i < d; ++i) acc[i] += static_cast<double>(gr[i]) * (xr[i] * k);
+          }
+        }
+      });
       dw = at::empty_like(weight);
       float* wp = dw.data_ptr<float>();
-      for (int64_t i = 0; i < d; ++i) wp[i] = static_cast<float>(acc[i]);
+      for (int64_t i = 0; i < d; ++i) {
+        double total = 0.0;
+        for (int64_t c = 0; c < chunks; ++c) total += partial[c * d + i];
+        wp[i] = static_cast<float>(total);
+      }
     }
     return {dx, dw, at::Tensor()};
   }

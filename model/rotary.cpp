@@ -11,16 +11,19 @@ using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
 
 // Calls f(in_row, cos_row, sin_row, out_row) for every row r and head h of in/out [rows, heads, d];
-// cos/sin are [rows, d], shared by a row's heads.
+// cos/sin are [rows, d], shared by a row's heads. Rows split over ATen's threads (each row's
+// result is its own: the same bits on any thread count).
 template <typename F>
 void for_each_head_row(const float* in, const float* cos, const float* sin, int64_t rows, int64_t heads, int64_t d,
                        float* out, F&& f) {
-  for (int64_t r = 0; r < rows; ++r) {
-    for (int64_t h = 0; h < heads; ++h) {
-      const int64_t at = (r * heads + h) * d;
-      f(in + at, cos + r * d, sin + r * d, out + at);
+  at::parallel_for(0, rows, 64, [&](int64_t begin, int64_t end) {
+    for (int64_t r = begin; r < end; ++r) {
+      for (int64_t h = 0; h < heads; ++h) {
+        const int64_t at = (r * heads + h) * d;
+        f(in + at, cos + r * d, sin + r * d, out + at);
+      }
     }
-  }
+  });
 }
 
 // y = (x·cos + rotate_half(x)·sin)·scale; rotate_half(x) = (-x[half:], x[:half]). Each product and

@@ -18,6 +18,7 @@
 #include "model/llama.h"
 #include "model/norms.h"
 #include "model/rotary.h"
+#include "model/shared_input_linears.h"
 #include "lora/lora_linear.h"
 #include "tests/support/test_support.h"
 
@@ -79,6 +80,96 @@ std::pair<Linear, std::shared_ptr<lora::LoraDelta>> lora_linear(int64_t in, int6
   return {lin, delta};
 }
 
+// q, k, v-like Linears on one input as one product: outputs and the gradients of x and of every
+// LoRA factor equal each Linear's own forward (with and without LoRA, one output unused so its
+// gradient is undefined); a trainable base weight or a bias takes the separate Linears.
+TEST(SharedInputLinears, EqualTheSeparateLinearsForwardAndBackward) {
+  if (!onednn_sgemm_loaded()) GTEST_SKIP() << "the fused product runs on oneDNN";
+  at::manual_seed(12);
+  for (const bool with_lora : {true, false}) {
+    std::vector<Linear> owners;
+    std::vector<LinearImpl*> linears;
+    std::vector<at::Tensor> factors;
+    for (const int64_t out : {40, 24, 40}) {
+      auto [lin, delta] = lora_linear(48, out, /*trainable_base=*/false, 0.5);
+      if (!with_lora) lin->set_delta(nullptr);
+      if (with_lora) factors.insert(factors.end(), {delta->lora_A(), delta->lora_B()});
+      owners.push_back(lin);
+      linears.push_back(lin.get());
+    }
+    auto x = at::randn({3, 33, 48}).requires_grad_(true);
+    std::vector<at::Tensor> inputs{x};
+    inputs.insert(inputs.end(), factors.begin(), factors.end());
+    auto loss_of = [](const std::vector<at::Tensor>& ys, const at::Tensor& g0, const at::Tensor& g2) {
+      return (ys[0] * g0).sum() + (ys[2] * g2).sum();  // ys[1] unused: no gradient reaches it
+    };
+    const auto g0 = at::randn({3, 33, 40}), g2 = at::randn({3, 33, 40});
+    const auto fused = shared_input_linears(linears, x);
+    ASSERT_EQ(fused.size(), 3u);
+    // One product: the outputs are column blocks of one [N, 104] buffer.
+    EXPECT_EQ(fused[1].data_ptr<float>(), fused[0].data_ptr<float>() + 40);
+    EXPECT_EQ(fused[0].stride(1), 104);
+    // Unused tensors (the separate path's unused B) get zeros.
+    auto grads_of = [&](const at::Tensor& loss) {
+      auto g = torch::autograd::grad({loss}, inputs, {}, c10::nullopt, false, /*allow_unused=*/true);
+      for (size_t i = 0; i < g.size(); ++i) {
+        if (!g[i].defined()) g[i] = at::zeros_like(inputs[i]);
+      }
+      return g;
+    };
+    const auto grads = grads_of(loss_of(fused, g0, g2));
+    std::vector<at::Tensor> separate, ref_grads;
+    {
+      ScopedKernels reference(KernelSet::without(Kernel::shared_input_linears));
+      separate = shared_input_linears(linears, x);
+      EXPECT_NE(separate[1].data_ptr<float>(), separate[0].data_ptr<float>() + 40);
+      ref_grads = grads_of(loss_of(separate, g0, g2));
+    }
+    const std::string what = with_lora ? "with LoRA" : "without LoRA";
+    for (size_t i = 0; i < 3; ++i) {
+      EXPECT_TRUE(test::all_close(what + " y" + std::to_string(i), fused[i], separate[i], 1e-5));
+    }
+    for (size_t i = 0; i < grads.size(); ++i) {
+      EXPECT_TRUE(test::all_close(what + " gradient " + std::to_string(i), grads[i], ref_grads[i], 1e-5));
+    }
+    if (with_lora) {
+      // inputs: x, then A, B per linear; the unused output's A and B get zeros, the others do not.
+      EXPECT_TRUE(torch::equal(grads[3], at::zeros_like(grads[3])));
+      EXPECT_TRUE(torch::equal(grads[4], at::zeros_like(grads[4])));
+      for (const size_t i : {1, 2, 5, 6}) EXPECT_GT(grads[i].abs().max().item<double>(), 0.0) << i;
+    }
+  }
+  // The first fused call packed the weights into one buffer (values kept); a weight replaced
+  // afterwards (set_data, as a checkpoint load does) is packed again on the next call.
+  {
+    auto [a, da] = lora_linear(48, 16, false, 0.5);
+    auto [b, db] = lora_linear(48, 8, false, 0.5);
+    const auto x = at::randn({6, 48});
+    const auto wa = a->weight.clone(), wb = b->weight.clone();
+    auto expected_b = b->forward(x);
+    const auto first = shared_input_linears({a.get(), b.get()}, x);
+    EXPECT_EQ(b->weight.data_ptr<float>(), a->weight.data_ptr<float>() + 16 * 48);
+    EXPECT_TRUE(torch::equal(a->weight, wa));
+    EXPECT_TRUE(torch::equal(b->weight, wb));
+    EXPECT_TRUE(test::all_close("packed", first[1], expected_b, 1e-5));
+    {
+      at::NoGradGuard no_grad;
+      b->weight.set_data(at::randn({8, 48}));
+    }
+    expected_b = b->forward(x);
+    const auto again = shared_input_linears({a.get(), b.get()}, x);
+    EXPECT_EQ(b->weight.data_ptr<float>(), a->weight.data_ptr<float>() + 16 * 48);
+    EXPECT_TRUE(test::all_close("repacked", again[1], expected_b, 1e-5));
+  }
+  // A trainable base weight takes the separate Linears (its gradient is theirs to compute).
+  auto [trainable, unused] = lora_linear(48, 40, /*trainable_base=*/true, 0.5);
+  auto [frozen, unused_delta] = lora_linear(48, 40, /*trainable_base=*/false, 0.5);
+  const auto x = at::randn({5, 48});
+  const auto out = shared_input_linears({frozen.get(), trainable.get()}, x);
+  EXPECT_NE(out[1].data_ptr<float>(), out[0].data_ptr<float>() + 40);
+  EXPECT_TRUE(test::all_close("trainable base", out[1], trainable->forward(x), 1e-6));
+}
+
 // Bit for bit on one GEMM engine: the BLAS at::linear uses (oneDNN rounds its sums differently;
 // LoraAdd.OnOneDnnMatchesTheAtenGraph holds that path to float rounding).
 TEST(LoraAdd, EqualsBasePlusScaledBranchBitForBit) {
@@ -121,6 +212,36 @@ TEST(RmsNormKernel, MatchesTheReferenceWithinFloatRounding) {
     // Not the identity and not a plain scaling: the mean square and weight both matter.
     EXPECT_GT((y - x).abs().max().item<double>(), 0.1);
   }
+}
+
+// Rows run in parallel and dW sums fixed chunks of 128 rows: the same bits on one thread and on
+// two, over several chunks and a partial last one.
+TEST(RmsNormKernel, SameBitsOnAnyThreadCount) {
+  at::manual_seed(9);
+  RMSNorm norm(64, 1e-6, at::TensorOptions().dtype(at::kFloat));
+  {
+    at::NoGradGuard no_grad;
+    norm->weight.normal_(1.0, 0.3);
+  }
+  norm->weight.requires_grad_(true);
+  const auto x0 = at::randn({3, 301, 64});
+  const auto g = at::randn({3, 301, 64});
+  auto run = [&](int threads) {
+    const int previous = at::get_num_threads();
+    at::set_num_threads(threads);
+    auto x = x0.clone().requires_grad_(true);
+    auto y = norm->forward(x);
+    auto grads = torch::autograd::grad({y}, {x, norm->weight}, {g});
+    at::set_num_threads(previous);
+    return std::vector<at::Tensor>{y.detach(), grads[0], grads[1]};
+  };
+  const auto one = run(1), two = run(2);
+  for (size_t i = 0; i < one.size(); ++i) EXPECT_TRUE(torch::equal(one[i], two[i])) << "output " << i;
+  auto x_ref = x0.clone().requires_grad_(true);
+  auto w_ref = norm->weight.detach().clone().requires_grad_(true);
+  auto y_ref = rms_norm_reference(x_ref, w_ref, 1e-6);
+  const auto ref = torch::autograd::grad({y_ref}, {x_ref, w_ref}, {g});
+  EXPECT_TRUE(test::rel_close("rmsnorm dw, 903 rows", two[2], ref[1], 1e-5));
 }
 
 TEST(RmsNormKernel, Bf16TakesTheReferenceFormula) {
