@@ -10,7 +10,7 @@
 #include "common/runtime.h"
 
 int main(int argc, char** argv) {
-  motif::reexec_with_passive_openmp_waiting(argv);
+  motif::reexec_for_openmp_waiting(argv);
   CLI::App app{"motif: MotIF motion success detection with LLaVA-1.5 (C++ / LibTorch)"};
   app.require_subcommand(1);
   int threads = 0;

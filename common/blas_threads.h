@@ -6,6 +6,7 @@
 // 56 on one, [90,64]x[64,90] at 45 and 75, while the big linears need both (170 vs 95).
 #pragma once
 
+#include "common/blas_gemm.h"
 #include "common/kernels.h"
 
 namespace motif {
@@ -46,8 +47,11 @@ struct OpenMpThreads : ThreadCountScope {
   explicit OpenMpThreads(int threads);
 };
 
-// 1 with the fused kernels (small GEMMs on one thread), 0 (leave the count alone) with the reference.
-inline int small_gemm_threads() { return fused(Kernel::small_gemm_threads) ? 1 : 0; }
+// 1 (small GEMMs on one thread each, side by side) with the fused kernels while the fp32 products
+// run on OpenBLAS; 0 (leave the count alone) with the reference kernels and whenever oneDNN runs
+// them: its 2-thread GEMMs on OpenMP's spinning pool beat one thread each side by side
+// (medium-336: train +4-5%, score +2-10% in three runs).
+inline int small_gemm_threads() { return fused(Kernel::small_gemm_threads) && !onednn_sgemm() ? 1 : 0; }
 
 // The scope for GEMMs too small to gain from a second thread — the per-prompt attention blocks,
 // 90x64x90 — on OpenBLAS and oneDNN alike (not with the reference kernels).

@@ -37,8 +37,8 @@ int aten_threads() { return at::get_num_threads(); }
 
 int configured_threads() { return g_threads; }
 
-void reexec_with_passive_openmp_waiting(char** argv) {
-  if (std::getenv("OMP_WAIT_POLICY") != nullptr) return;
+void reexec_for_openmp_waiting(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") != nullptr || onednn_sgemm_loaded()) return;
   ::setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
   ::execv("/proc/self/exe", argv);  // returns only on failure: carry on with active waiting
 }

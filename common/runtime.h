@@ -22,11 +22,14 @@ int aten_threads();
 int configured_threads();
 
 // LibTorch's OpenMP pool and OpenBLAS's pthread pool share the cores; with OpenMP's default
-// (active) waiting, idle OpenMP threads spin while OpenBLAS runs a GEMM and vice versa. Measured on
-// `motif bench --config configs/bench/medium-336.yaml`: 2.2x slower scoring, 2.6x slower training.
-// libgomp reads OMP_WAIT_POLICY once, at load time, so this sets OMP_WAIT_POLICY=PASSIVE and
-// re-executes the program (/proc/self/exe) when the variable is unset; a user's own value is kept.
-// Call first thing in main().
-void reexec_with_passive_openmp_waiting(char** argv);
+// waiting (libgomp spins a while after each parallel region), idle OpenMP threads spin while
+// OpenBLAS runs a GEMM and vice versa. Measured on `motif bench --config
+// configs/bench/medium-336.yaml` when OpenBLAS ran the fp32 products: 2.2x slower scoring, 2.6x
+// slower training. So without oneDNN's dnnl_sgemm this sets OMP_WAIT_POLICY=PASSIVE and
+// re-executes the program (/proc/self/exe; libgomp reads the variable once, at load time). With it,
+// every large product runs on the OpenMP pool itself and the short spin spares its threads a
+// wake-up per GEMM (train +5-8%, score +2-9% over PASSIVE, alternating runs): the default stays.
+// A user's own value is always kept. Call first thing in main().
+void reexec_for_openmp_waiting(char** argv);
 
 }  // namespace motif

@@ -44,9 +44,10 @@ at::Tensor small_matmul(const at::Tensor& a, const at::Tensor& b) {
   return SmallBmmFunction::apply(a.reshape({-1, m, k}), b.reshape({-1, k, l})).view(shape);
 }
 
-// Calls f(i) for i in [0, n): with the fused kernels split over ATen's threads, each call's GEMMs on
-// one thread (products too small to gain from a second thread keep both cores busy side by side);
-// with the reference kernels in order on the calling thread, the GEMMs on every thread.
+// Calls f(i) for i in [0, n): while small_gemm_threads() (fused kernels, products on OpenBLAS)
+// split over ATen's threads, each call's GEMMs on one thread (products too small to gain from a
+// second thread keep both cores busy side by side); otherwise in order on the calling thread, the
+// GEMMs on every thread (oneDNN's on OpenMP's spinning pool were faster so).
 // f(i) for different i must write disjoint memory.
 template <typename F>
 void parallel_gemms(int64_t n, F&& f) {

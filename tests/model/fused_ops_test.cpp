@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "common/blas_gemm.h"
+#include "common/blas_threads.h"
 #include "common/gemm_profile.h"
 #include "common/error.h"
 #include "common/fp32_gemm.h"
@@ -397,16 +398,22 @@ TEST_P(CausalBlocks, EqualEagerAttentionForwardAndBackward) {
   upstream.mul_(valid_rows);
   const auto ref = eager_attention(q.transpose(1, 2), k.transpose(1, 2), v.transpose(1, 2), mask);
   const auto ref_grads = torch::autograd::grad({ref}, {q, k, v}, {upstream});
-  for (const int64_t blocks : {2, 3, 7}) {
-    const auto out = causal_attention(q.transpose(1, 2), k.transpose(1, 2), v.transpose(1, 2), mask, blocks);
-    ASSERT_NE(out.grad_fn(), nullptr);
-    EXPECT_THAT(out.grad_fn()->name(), ::testing::HasSubstr("BlockAttentionFunction"));
-    const std::string what = fmt::format("blocks {} {} padding", blocks, left_padding ? "left" : "right");
-    EXPECT_TRUE(test::all_close(what + " out", out * valid_rows, ref * valid_rows, 1e-5));
-    const auto grads = torch::autograd::grad({out}, {q, k, v}, {upstream});
-    EXPECT_TRUE(test::all_close(what + " dq", grads[0], ref_grads[0], 2e-5));
-    EXPECT_TRUE(test::all_close(what + " dk", grads[1], ref_grads[1], 2e-5));
-    EXPECT_TRUE(test::all_close(what + " dv", grads[2], ref_grads[2], 2e-5));
+  // oneDNN (2-thread GEMMs in order) and the BLAS, whose kv heads' GEMMs run side by side, one
+  // thread each (parallel_gemms).
+  for (const auto& engine : {KernelSet::all_fused(), KernelSet::without(Kernel::onednn_gemm)}) {
+    ScopedKernels scoped(engine);
+    for (const int64_t blocks : {2, 3, 7}) {
+      const auto out = causal_attention(q.transpose(1, 2), k.transpose(1, 2), v.transpose(1, 2), mask, blocks);
+      ASSERT_NE(out.grad_fn(), nullptr);
+      EXPECT_THAT(out.grad_fn()->name(), ::testing::HasSubstr("BlockAttentionFunction"));
+      const std::string what = fmt::format("blocks {} {} padding, {}", blocks, left_padding ? "left" : "right",
+                                           small_gemm_threads() == 1 ? "side by side" : "in order");
+      EXPECT_TRUE(test::all_close(what + " out", out * valid_rows, ref * valid_rows, 1e-5));
+      const auto grads = torch::autograd::grad({out}, {q, k, v}, {upstream});
+      EXPECT_TRUE(test::all_close(what + " dq", grads[0], ref_grads[0], 2e-5));
+      EXPECT_TRUE(test::all_close(what + " dk", grads[1], ref_grads[1], 2e-5));
+      EXPECT_TRUE(test::all_close(what + " dv", grads[2], ref_grads[2], 2e-5));
+    }
   }
   EXPECT_EQ(causal_blocks(100), 1);
   EXPECT_EQ(causal_blocks(635), 4);
