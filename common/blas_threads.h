@@ -54,7 +54,7 @@ struct OpenMpThreads : ThreadCountScope {
 inline int small_gemm_threads() { return fused(Kernel::small_gemm_threads) && !onednn_sgemm() ? 1 : 0; }
 
 // The scope for GEMMs too small to gain from a second thread — the per-prompt attention blocks,
-// 90x64x90 — on OpenBLAS and oneDNN alike (not with the reference kernels).
+// 90x64x90 — while small_gemm_threads() says so (OpenBLAS, fused kernels).
 struct SmallGemmScope {
   SmallGemmScope() : blas(small_gemm_threads()), omp(small_gemm_threads()) {}
   BlasThreads blas;

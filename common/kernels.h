@@ -17,9 +17,9 @@ enum class Kernel {
   lora_add,            // lora/lora_linear.cpp: the branch accumulated into the base output
   grouped_attention,   // model/attention.cpp: shared-prefix groups' attention as one Function
   causal_blocks,       // model/attention.cpp: causal self-attention skipping masked key blocks
-  vision_attention,    // model/attention.cpp: the CLIP tower's attention on raw GEMMs, heads side by side
+  vision_attention,    // model/attention.cpp: the CLIP tower's attention on raw GEMMs (the causal kernel, one block)
   shared_input_linears,  // model/shared_input_linears.h: q,k,v and gate,up (and their LoRA) as one product
-  small_gemm_threads,  // common/blas_threads.h: small GEMMs on one thread
+  small_gemm_threads,  // common/blas_threads.h: on OpenBLAS, small GEMMs one thread each, side by side
   onednn_gemm,         // common/blas_gemm.h, common/fp32_gemm.h: fp32 products on oneDNN (else at::mm / BLAS)
   count
 };

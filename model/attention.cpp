@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <initializer_list>
 
 #include "common/error.h"
 #include "common/blas_gemm.h"
@@ -103,7 +104,7 @@ class Matrices {
 // grouped_prefix_attention for fp32 as one autograd Function: the scores of both parts are written
 // by the GEMMs straight into one (G, H, K, T, P+S) buffer (no cat, no split), the softmax and its
 // backward run in place, and the outputs and gradients of the two parts accumulate in the GEMMs
-// (beta 1) instead of separate additions. The per-prompt blocks run one thread each, rows in parallel.
+// (beta 1) instead of separate additions. The per-prompt blocks' rows go through parallel_gemms.
 struct GroupedPrefixAttentionFunction : public torch::autograd::Function<GroupedPrefixAttentionFunction> {
   struct Dims {
     int64_t groups, per_group, heads, kv_heads, rep, t, d, p, s;
@@ -219,8 +220,8 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
 
 // Self-attention for fp32 in row blocks, as one autograd Function: queries [r0, r1) are scored
 // against keys [0, r1) only — causal attention in `blocks` blocks, or with one block and no mask
-// (an empty tensor) full bidirectional attention (CLIP's tower). Heads run side by side, one
-// thread each (parallel_gemms). The keys after a query are masked (exp of the dtype's lowest is
+// (an empty tensor) full bidirectional attention (CLIP's tower). The heads go through
+// parallel_gemms. The keys after a query are masked (exp of the dtype's lowest is
 // exactly 0), so the probabilities equal eager attention's to float rounding (the softmax sums run
 // over fewer zeros), with (blocks + 1) / (2·blocks) of the score FLOPs. Rows whose every key is
 // masked (left padding) get another meaningless average than eager's; nothing reads them.
@@ -309,6 +310,11 @@ struct BlockAttentionFunction : public torch::autograd::Function<BlockAttentionF
   }
 };
 
+// Every tensor fp32: what the raw-GEMM kernels take.
+bool all_float(std::initializer_list<at::Tensor> xs) {
+  return std::all_of(xs.begin(), xs.end(), [](const at::Tensor& x) { return x.scalar_type() == at::kFloat; });
+}
+
 // [B, Hkv, S, d] -> [B, H, S, d], each kv head repeated H/Hkv times in place (repeat_kv).
 at::Tensor repeat_kv(const at::Tensor& x, int64_t heads) {
   const int64_t kv_heads = x.size(1);
@@ -338,16 +344,18 @@ at::Tensor causal_attention(const at::Tensor& q, const at::Tensor& k, const at::
   MOTIF_CHECK(k.size(2) == t && mask.defined() && mask.dim() == 4 && mask.size(2) == t && mask.size(3) == t &&
                   (mask.size(0) == 1 || mask.size(0) == q.size(0)),
               "causal attention: mask {} does not cover {} queries x {} keys", shape_str(mask.sizes()), t, k.size(2));
-  const bool fp32 = q.scalar_type() == at::kFloat && k.scalar_type() == at::kFloat && v.scalar_type() == at::kFloat;
-  if (!fp32 || !fused(Kernel::causal_blocks) || blocks <= 1 || t < blocks) return eager_attention(q, k, v, mask);
+  if (!all_float({q, k, v}) || !fused(Kernel::causal_blocks) || blocks <= 1 || t < blocks) {
+    return eager_attention(q, k, v, mask);
+  }
   return BlockAttentionFunction::apply(q, k, v, mask, blocks);
 }
 
 at::Tensor full_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v) {
   MOTIF_CHECK(q.size(1) % k.size(1) == 0, "attention: {} query heads are not a multiple of {} kv heads", q.size(1),
               k.size(1));
-  const bool fp32 = q.scalar_type() == at::kFloat && k.scalar_type() == at::kFloat && v.scalar_type() == at::kFloat;
-  if (!fp32 || !fused(Kernel::vision_attention) || k.size(2) != q.size(2)) return eager_attention(q, k, v, {});
+  if (!all_float({q, k, v}) || !fused(Kernel::vision_attention) || k.size(2) != q.size(2)) {
+    return eager_attention(q, k, v, {});
+  }
   return BlockAttentionFunction::apply(q, k, v, at::empty({0}, q.options()), 1);
 }
 
@@ -360,7 +368,7 @@ at::Tensor grouped_prefix_attention(const at::Tensor& q, const at::Tensor& own_k
   MOTIF_CHECK(groups > 0 && rows % groups == 0, "grouped attention: {} rows do not split into {} groups", rows, groups);
   MOTIF_CHECK(heads % kv_heads == 0, "attention: {} query heads are not a multiple of {} kv heads", heads, kv_heads);
   const int64_t per_group = rows / groups, rep = heads / kv_heads;
-  if (q.scalar_type() == at::kFloat && own_k.scalar_type() == at::kFloat && prefix_k.scalar_type() == at::kFloat &&
+  if (all_float({q, own_k, prefix_k}) &&
       fused(Kernel::grouped_attention)) {
     // Autograd functions take defined tensors only: no bias is an empty one.
     const auto bias = prefix_bias.defined() ? prefix_bias : at::empty({0}, q.options());

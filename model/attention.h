@@ -29,8 +29,8 @@ at::Tensor eager_attention(const at::Tensor& q, const at::Tensor& k, const at::T
 at::Tensor causal_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v, const at::Tensor& mask,
                             int64_t blocks);
 // Bidirectional attention without a mask (CLIP's tower): q [B, H, T, d]; k, v [B, Hkv, T, d] ->
-// [B, T, H·d]. fp32 with the fused kernels: one autograd Function on raw GEMMs, heads side by side
-// on one thread each; otherwise eager_attention.
+// [B, T, H·d]. fp32 with the fused kernels: the causal kernel's autograd Function on raw GEMMs with
+// one block and no mask; otherwise eager_attention.
 at::Tensor full_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v);
 // The row blocks worth it for T queries: T / 128, 1 to 8 (none below 256 positions).
 int64_t causal_blocks(int64_t seq_len);

@@ -142,13 +142,12 @@ std::vector<at::Tensor> shared_input_linears(const std::vector<LinearImpl*>& lin
   MOTIF_CHECK(!linears.empty(), "shared_input_linears: no linears");
   const int64_t in = linears[0]->in_features;
   bool fused_path = fused(Kernel::shared_input_linears) && onednn_sgemm() && x.scalar_type() == at::kFloat;
-  std::vector<at::Tensor> weights, lora_a, lora_b;
+  std::vector<at::Tensor> lora_a, lora_b;
   std::vector<double> scalings;
   for (auto* l : linears) {
     MOTIF_CHECK(l->in_features == in, "shared_input_linears: in_features {} != {}", l->in_features, in);
     fused_path = fused_path && l->weight.scalar_type() == at::kFloat && !l->weight.requires_grad() &&
                  !l->bias.defined();
-    weights.push_back(l->weight);
     if (l->delta()) {
       const auto factors = l->delta()->low_rank();
       if (!factors) {
@@ -166,11 +165,10 @@ std::vector<at::Tensor> shared_input_linears(const std::vector<LinearImpl*>& lin
     return out;
   }
   const auto rows = x.reshape({-1, in});
-  if (scalings.empty()) scalings.assign(linears.size(), 0.0);
-  // As TensorLists, so that autograd tracks every element (a std::vector would be one opaque argument).
   const auto all_weights = packed_weights(linears);
-  weights.clear();
-  for (auto* l : linears) weights.push_back(l->weight);  // the packed blocks now
+  std::vector<at::Tensor> weights;
+  for (auto* l : linears) weights.push_back(l->weight);  // the packed blocks
+  // As TensorLists, so that autograd tracks every element (a std::vector would be one opaque argument).
   auto parts = SharedInputLinearsFunction::apply(rows, all_weights, at::TensorList(weights), at::TensorList(lora_a),
                                                  at::TensorList(lora_b), scalings);
   for (size_t i = 0; i < parts.size(); ++i) {

@@ -375,6 +375,7 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
   // again in a short window after every measured round of steps, and the ratios use their mean.
   const auto precision = config.train.bf16 ? at::kBFloat16 : at::kFloat;
   std::vector<double> round_peaks;
+  if (opt.profile) gemm_profile::clear();  // the GEMM table is process-wide: this run's only
   for (int64_t step = 0; step < b.warmup + steps; ++step) {
     for (size_t v = 0; v < runners.size(); ++v) {
       // The profile covers the first variant's measured steps only.
