@@ -20,6 +20,9 @@ if(CCACHE)
 endif()
 
 find_package(Torch REQUIRED)
+# at::parallel_for is a header template over `#pragma omp parallel`: without -fopenmp our own
+# kernels' parallel_for loops would run on the calling thread only.
+find_package(OpenMP REQUIRED)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs video videoio)
 find_package(HDF5 REQUIRED COMPONENTS C CXX)
 find_package(yaml-cpp REQUIRED)

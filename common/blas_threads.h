@@ -6,7 +6,6 @@
 // 56 on one, [90,64]x[64,90] at 45 and 75, while the big linears need both (170 vs 95).
 #pragma once
 
-#include "common/blas_gemm.h"
 #include "common/kernels.h"
 
 namespace motif {
@@ -47,14 +46,14 @@ struct OpenMpThreads : ThreadCountScope {
   explicit OpenMpThreads(int threads);
 };
 
-// 1 (small GEMMs on one thread each, side by side) with the fused kernels while the fp32 products
-// run on OpenBLAS; 0 (leave the count alone) with the reference kernels and whenever oneDNN runs
-// them: its 2-thread GEMMs on OpenMP's spinning pool beat one thread each side by side
-// (medium-336: train +4-5%, score +2-10% in three runs).
-inline int small_gemm_threads() { return fused(Kernel::small_gemm_threads) && !onednn_sgemm() ? 1 : 0; }
+// 1 (small GEMMs on one thread each, side by side) with the fused kernels, 0 (leave the count
+// alone) with the reference ones. On oneDNN too: the per-prompt 90x64x90 attention blocks and the
+// causal kernel's per-head blocks side by side beat 2-thread GEMMs in order (medium-336, two
+// alternating pairs of runs: train +3-8%, score +4-8%).
+inline int small_gemm_threads() { return fused(Kernel::small_gemm_threads) ? 1 : 0; }
 
 // The scope for GEMMs too small to gain from a second thread — the per-prompt attention blocks,
-// 90x64x90 — while small_gemm_threads() says so (OpenBLAS, fused kernels).
+// 90x64x90 — while small_gemm_threads() says so (fused kernels).
 struct SmallGemmScope {
   SmallGemmScope() : blas(small_gemm_threads()), omp(small_gemm_threads()) {}
   BlasThreads blas;

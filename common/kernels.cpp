@@ -22,6 +22,8 @@ const char* kernel_name(Kernel k) {
     case Kernel::grouped_attention: return "grouped_attention";
     case Kernel::causal_blocks: return "causal_blocks";
     case Kernel::vision_attention: return "vision_attention";
+    case Kernel::softmax: return "softmax";
+    case Kernel::silu_mul: return "silu_mul";
     case Kernel::shared_input_linears: return "shared_input_linears";
     case Kernel::small_gemm_threads: return "small_gemm_threads";
     case Kernel::onednn_gemm: return "onednn_gemm";

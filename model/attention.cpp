@@ -10,6 +10,7 @@
 #include "common/blas_threads.h"
 #include "common/fp32_gemm.h"
 #include "common/kernels.h"
+#include "common/vector_math.h"
 #include "model/module_util.h"
 
 namespace motif::model {
@@ -17,6 +18,24 @@ namespace {
 
 using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
+
+// Rows per task of the fused softmax (a row is ~700 scores at MotIF's shapes).
+constexpr int64_t kSoftmaxGrain = 16;
+
+// dS = P·(dP − Σ dP·P) over the last dim, in place on dprobs (both contiguous, one shape): the
+// fused row kernel, or ATen's _softmax_backward_data with the softmax kernel off.
+void softmax_backward_(at::Tensor& dprobs, const at::Tensor& probs) {
+  if (!fused(Kernel::softmax)) {
+    at::_softmax_backward_data_out(dprobs, dprobs, probs, -1, at::kFloat);
+    return;
+  }
+  const int64_t n = probs.size(-1);
+  const float* p = probs.data_ptr<float>();
+  float* dp = dprobs.data_ptr<float>();
+  at::parallel_for(0, probs.numel() / n, kSoftmaxGrain, [&](int64_t begin, int64_t end) {
+    for (int64_t r = begin; r < end; ++r) vec::softmax_backward_row(p + r * n, dp + r * n, n);
+  });
+}
 
 // bmm for many small matrices (a group's per-prompt blocks, 90x64x90 at MotIF's shapes), forward
 // and backward on one BLAS thread. Backward is autograd's bmm backward.
@@ -45,11 +64,10 @@ at::Tensor small_matmul(const at::Tensor& a, const at::Tensor& b) {
   return SmallBmmFunction::apply(a.reshape({-1, m, k}), b.reshape({-1, k, l})).view(shape);
 }
 
-// Calls f(i) for i in [0, n): while small_gemm_threads() (fused kernels, products on OpenBLAS)
-// split over ATen's threads, each call's GEMMs on one thread (products too small to gain from a
-// second thread keep both cores busy side by side); otherwise in order on the calling thread, the
-// GEMMs on every thread (oneDNN's on OpenMP's spinning pool were faster so).
-// f(i) for different i must write disjoint memory.
+// Calls f(i) for i in [0, n): while small_gemm_threads() (the fused kernel set) split over ATen's
+// threads, each call's GEMMs on one thread (products too small to gain from a second thread keep
+// both cores busy side by side); otherwise in order on the calling thread, the GEMMs on every
+// thread. f(i) for different i must write disjoint memory.
 template <typename F>
 void parallel_gemms(int64_t n, F&& f) {
   if (small_gemm_threads() == 0) {
@@ -64,8 +82,8 @@ void parallel_gemms(int64_t n, F&& f) {
 }
 
 // Calls f(g, hk) for every group g and kv head hk, in order: these GEMMs span all rep·K·T query rows
-// of a group (990 at MotIF's shapes) and run better on every thread than side by side on one each
-// (measured with bench: scoring 5% slower side by side).
+// of a group (990 at MotIF's shapes) and run as well on every thread as side by side on one each
+// (bench medium-336, two alternating pairs of runs: train +0/-2%, score -1/+2% side by side).
 template <typename Dims, typename F>
 void for_each_group_kv_head(const Dims& m, F&& f) {
   for (int64_t g = 0; g < m.groups; ++g)
@@ -121,6 +139,28 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
     return x[g].narrow(0, hk * m.rep, m.rep).narrow(-1, from, cols).view({m.rep * m.per_group * m.t, cols});
   }
 
+  // probs (G, H, K, T, P+S) in place: row (g, h, k, t) gets prefix_bias[g] (G, P; may be empty) on
+  // its prefix scores and own_mask[g·K + k, t] (G·K, T, S) on its own, then its softmax.
+  static void softmax_with_masks(const at::Tensor& probs, const Dims& m, const at::Tensor& own_mask,
+                                 const at::Tensor& prefix_bias) {
+    const auto own = own_mask.to(at::kFloat).contiguous();
+    const auto prefix = prefix_bias.to(at::kFloat).contiguous();
+    MOTIF_CHECK(own.numel() == m.groups * m.per_group * m.t * m.s && (prefix.numel() == 0 || prefix.numel() == m.groups * m.p),
+                "grouped attention: mask {} / prefix bias {} do not fit {} groups x {} rows x {} queries over {}+{} keys",
+                shape_str(own_mask.sizes()), shape_str(prefix_bias.sizes()), m.groups, m.per_group, m.t, m.p, m.s);
+    float* scores = probs.data_ptr<float>();
+    const float* own_rows = own.data_ptr<float>();
+    const float* prefix_rows = prefix.numel() > 0 ? prefix.data_ptr<float>() : nullptr;
+    const int64_t n = m.p + m.s;
+    at::parallel_for(0, m.groups * m.heads * m.per_group * m.t, kSoftmaxGrain, [&](int64_t begin, int64_t end) {
+      for (int64_t r = begin; r < end; ++r) {
+        const int64_t t = r % m.t, k = r / m.t % m.per_group, g = r / (m.t * m.per_group * m.heads);
+        vec::softmax_row(scores + r * n, n, prefix_rows != nullptr ? prefix_rows + g * m.p : nullptr, m.p,
+                         own_rows + ((g * m.per_group + k) * m.t + t) * m.s);
+      }
+    });
+  }
+
   static at::Tensor forward(AutogradContext* ctx, const at::Tensor& q, const at::Tensor& own_k, const at::Tensor& own_v,
                             const at::Tensor& own_mask, const at::Tensor& prefix_k, const at::Tensor& prefix_v,
                             const at::Tensor& prefix_bias) {
@@ -140,12 +180,16 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
                   P.at({g, h, k}, m.p), P.ld());
       });
     }
-    probs.narrow(-1, m.p, m.s)
-        .add_(own_mask.to(q.scalar_type()).view({m.groups, m.per_group, 1, m.t, m.s}).transpose(1, 2));
-    if (prefix_bias.numel() > 0) {
-      probs.narrow(-1, 0, m.p).add_(prefix_bias.to(q.scalar_type()).view({m.groups, 1, 1, 1, m.p}));
+    if (fused(Kernel::softmax)) {
+      softmax_with_masks(probs, m, own_mask, prefix_bias);
+    } else {
+      probs.narrow(-1, m.p, m.s)
+          .add_(own_mask.to(q.scalar_type()).view({m.groups, m.per_group, 1, m.t, m.s}).transpose(1, 2));
+      if (prefix_bias.numel() > 0) {
+        probs.narrow(-1, 0, m.p).add_(prefix_bias.to(q.scalar_type()).view({m.groups, 1, 1, 1, m.p}));
+      }
+      at::_softmax_out(probs, probs, -1, false);
     }
-    at::_softmax_out(probs, probs, -1, false);
     auto out = at::empty({m.groups, m.heads, m.per_group, m.t, m.d}, q.options());
     for_each_group_kv_head(m, [&](int64_t g, int64_t hk) {
       auto o = rows_of(out, m, g, hk, 0, m.d);
@@ -193,7 +237,7 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
                   h % m.rep == 0 ? 0.0f : 1.0f, dV.at({r, hk}), dV.ld());        // (+)= (S, T)·(T, d)
       });
     }
-    at::_softmax_backward_data_out(dprobs, dprobs, probs, -1, at::kFloat);     // dS, in place
+    softmax_backward_(dprobs, probs);                                          // dS, in place
     auto dqg = at::empty_like(qg);
     for_each_group_kv_head(m, [&](int64_t g, int64_t hk) {
       const auto ds = rows_of(dprobs, m, g, hk, 0, m.p);
@@ -251,7 +295,8 @@ struct BlockAttentionFunction : public torch::autograd::Function<BlockAttentionF
     const Matrices Q(q, "q"), K(k, "k"), V(v, "v"), O(out, "out");
     variable_list saved = {q, k, v};
     for (int64_t b = 0; b < m.batch; ++b) {
-      const auto mask_b = mask.numel() > 0 ? mask[mask.size(0) == 1 ? 0 : b][0] : mask;  // (T, T) or empty
+      const auto mask_b =  // (T, T) fp32 contiguous, or empty
+          mask.numel() > 0 ? mask[mask.size(0) == 1 ? 0 : b][0].to(at::kFloat).contiguous() : mask;
       for (int64_t i = 0; i < m.blocks; ++i) {
         const int64_t r0 = m.begin(i), rows = m.begin(i + 1) - r0, keys = r0 + rows;
         auto probs = at::empty({m.heads, rows, keys}, q.options());  // scores, then probabilities
@@ -260,8 +305,19 @@ struct BlockAttentionFunction : public torch::autograd::Function<BlockAttentionF
           gemm_rows(false, true, rows, keys, m.d, 1.0f, Q.at({b, h, r0}), Q.ld(), K.at({b, h / m.rep}),
                     K.ld(), 0.0f, P.at({h}), P.ld());
         });
-        if (mask_b.numel() > 0) probs.add_(mask_b.narrow(0, r0, rows).narrow(1, 0, keys).to(at::kFloat));
-        at::_softmax_out(probs, probs, -1, false);
+        if (!fused(Kernel::softmax)) {
+          if (mask_b.numel() > 0) probs.add_(mask_b.narrow(0, r0, rows).narrow(1, 0, keys).to(at::kFloat));
+          at::_softmax_out(probs, probs, -1, false);
+        } else {  // row (h, i) gets mask_b[r0 + i, 0:keys]
+          float* scores = probs.data_ptr<float>();
+          const float* mask_rows = mask_b.numel() > 0 ? mask_b.data_ptr<float>() : nullptr;
+          at::parallel_for(0, m.heads * rows, kSoftmaxGrain, [&](int64_t begin, int64_t end) {
+            for (int64_t r = begin; r < end; ++r) {
+              vec::softmax_row(scores + r * keys, keys, mask_rows != nullptr ? mask_rows + (r0 + r % rows) * m.t : nullptr,
+                               keys);
+            }
+          });
+        }
         parallel_gemms(m.heads, [&](int64_t h) {  // (rows, keys)·(keys, d)
           gemm_rows(false, false, rows, m.d, keys, 1.0f, P.at({h}), P.ld(), V.at({b, h / m.rep}), V.ld(), 0.0f,
                     O.at({b, h, r0}), O.ld());
@@ -297,7 +353,7 @@ struct BlockAttentionFunction : public torch::autograd::Function<BlockAttentionF
           gemm_rows(true, false, keys, m.d, rows, 1.0f, P.at({h}), P.ld(), dO.at({b, h, r0}), dO.ld(), beta(h),
                     dV.at({b, hk}), dV.ld());                                     // dV[0, keys) (+)= Pᵀ·dO
         });
-        at::_softmax_backward_data_out(dprobs, dprobs, probs, -1, at::kFloat);  // dS, in place
+        softmax_backward_(dprobs, probs);                                        // dS, in place
         for_each_head_of_kv_head(m, [&](int64_t h, int64_t hk) {
           gemm_rows(false, false, rows, m.d, keys, 1.0f, dP.at({h}), dP.ld(), K.at({b, hk}), K.ld(), 0.0f,
                     dQ.at({b, h, r0}), dQ.ld());                                  // dQ = dS·K

@@ -9,6 +9,7 @@
 #include "model/gradient_checkpoint.h"
 #include "model/rotary.h"
 #include "model/shared_input_linears.h"
+#include "model/silu_mul.h"
 
 namespace motif::model {
 namespace {
@@ -124,7 +125,7 @@ LlamaMLPImpl::LlamaMLPImpl(const LlamaConfig& c, const at::TensorOptions& o) {
 
 at::Tensor LlamaMLPImpl::forward(const at::Tensor& h) {
   const auto gate_up = shared_input_linears({gate_proj.get(), up_proj.get()}, h);
-  return down_proj->forward(at::silu(gate_up[0]) * gate_up[1]);
+  return down_proj->forward(silu_mul(gate_up[0], gate_up[1]));
 }
 
 LlamaDecoderLayerImpl::LlamaDecoderLayerImpl(const LlamaConfig& c, const at::TensorOptions& o) {

@@ -45,13 +45,14 @@ TEST_F(LoraGolden, LogitsLossAndGradientsMatchPeft) {
 
 class LoraAdamW : public LoraGolden, public ::testing::WithParamInterface<double> {};
 
-// On the BLAS engine and ATen's attention for the tower, the graph the goldens' 1e-6 bound was
-// found on. AdamW's first step is lr·g/(|g| + eps): where |g| is a few eps (down_proj.lora_A:
-// 1.7e-7 in a tensor up to 0.19), another rounding of the gradient (oneDNN's: 4e-9, i.e. 2e-8 of
-// the tensor's scale; LoraGolden's gradient check holds it to 1e-4) moves the step by 1.4e-6. The
-// gradients on the fused kernels are checked in LoraGolden.LogitsLossAndGradientsMatchPeft.
+// On the BLAS engine, ATen's attention for the tower and ATen's SiLU·up, the graph the goldens'
+// 1e-6 bound was found on. AdamW's first step is lr·g/(|g| + eps): where |g| is a few eps
+// (down_proj.lora_A: 1.7e-7 in a tensor up to 0.19), another rounding of the gradient (oneDNN's:
+// 4e-9, i.e. 2e-8 of the tensor's scale; LoraGolden's gradient check holds it to 1e-4) moves the
+// step by 1.4e-6 (the fused silu_mul's, alone, by 1.6e-6; the fused softmax's stays within 1e-6).
+// The gradients on the fused kernels are checked in LoraGolden.LogitsLossAndGradientsMatchPeft.
 TEST_P(LoraAdamW, OneStepMatchesTorchAdamW) {
-  ScopedKernels blas(KernelSet::without({Kernel::onednn_gemm, Kernel::vision_attention}));
+  ScopedKernels blas(KernelSet::without({Kernel::onednn_gemm, Kernel::vision_attention, Kernel::silu_mul}));
   const double wd = GetParam();
   auto adapter = load_adapter(test_util::peft_fixture_folder("adamw"), model);
   auto named = named_trainable_parameters(model, adapter);

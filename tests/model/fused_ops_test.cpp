@@ -399,15 +399,16 @@ TEST_P(CausalBlocks, EqualEagerAttentionForwardAndBackward) {
   const auto ref = eager_attention(q.transpose(1, 2), k.transpose(1, 2), v.transpose(1, 2), mask);
   const auto ref_grads = torch::autograd::grad({ref}, {q, k, v}, {upstream});
   // oneDNN (2-thread GEMMs in order) and the BLAS, whose kv heads' GEMMs run side by side, one
-  // thread each (parallel_gemms).
-  for (const auto& engine : {KernelSet::all_fused(), KernelSet::without(Kernel::onednn_gemm)}) {
+  // thread each (parallel_gemms); the mask and softmax fused or as ATen's add_ and _softmax.
+  for (const auto& engine : {KernelSet::all_fused(), KernelSet::without(Kernel::onednn_gemm),
+                             KernelSet::without(Kernel::softmax)}) {
     ScopedKernels scoped(engine);
     for (const int64_t blocks : {2, 3, 7}) {
       const auto out = causal_attention(q.transpose(1, 2), k.transpose(1, 2), v.transpose(1, 2), mask, blocks);
       ASSERT_NE(out.grad_fn(), nullptr);
       EXPECT_THAT(out.grad_fn()->name(), ::testing::HasSubstr("BlockAttentionFunction"));
       const std::string what = fmt::format("blocks {} {} padding, {}", blocks, left_padding ? "left" : "right",
-                                           small_gemm_threads() == 1 ? "side by side" : "in order");
+                                           engine.label());
       EXPECT_TRUE(test::all_close(what + " out", out * valid_rows, ref * valid_rows, 1e-5));
       const auto grads = torch::autograd::grad({out}, {q, k, v}, {upstream});
       EXPECT_TRUE(test::all_close(what + " dq", grads[0], ref_grads[0], 2e-5));
