@@ -20,6 +20,15 @@ using Sgemm = void (*)(const char* transa, const char* transb, const int* m, con
 using DnnlSgemm = int (*)(char transa, char transb, int64_t m, int64_t n, int64_t k, float alpha, const float* a,
                           int64_t lda, const float* b, int64_t ldb, float beta, float* c, int64_t ldc);
 
+using DnnlBf16Gemm = int (*)(char transa, char transb, int64_t m, int64_t n, int64_t k, float alpha,
+                            const uint16_t* a, int64_t lda, const uint16_t* b, int64_t ldb, float beta, float* c,
+                            int64_t ldc);
+
+DnnlBf16Gemm dnnl_bf16_gemm() {
+  static const DnnlBf16Gemm f = reinterpret_cast<DnnlBf16Gemm>(::dlsym(RTLD_DEFAULT, "dnnl_gemm_bf16bf16f32"));
+  return f;
+}
+
 Sgemm blas_sgemm() {
   static const Sgemm f = reinterpret_cast<Sgemm>(::dlsym(RTLD_DEFAULT, "sgemm_"));
   MOTIF_CHECK(f != nullptr, "BLAS: sgemm_ is not loaded in this process (LibTorch links it through libblas.so.3)");
@@ -41,6 +50,8 @@ int blas_int(int64_t v, const char* what) {
 bool onednn_sgemm_loaded() { return dnnl_sgemm() != nullptr; }
 
 bool onednn_sgemm() { return onednn_sgemm_loaded() && fused(Kernel::onednn_gemm); }
+
+bool onednn_bf16_gemm() { return dnnl_bf16_gemm() != nullptr && fused(Kernel::bf16_gemm); }
 
 namespace {
 
@@ -77,6 +88,26 @@ void gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, floa
   call.threads = call.onednn ? openmp_threads() : openblas_threads();
   const auto start = std::chrono::steady_clock::now();
   gemm_rows_unrecorded(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
+  call.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  gemm_profile::record(call);
+}
+
+void bf16_gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, float alpha, const uint16_t* a,
+                    int64_t lda, const uint16_t* b, int64_t ldb, float beta, float* c, int64_t ldc) {
+  if (m == 0 || n == 0) return;
+  MOTIF_CHECK(dnnl_bf16_gemm() != nullptr, "oneDNN: dnnl_gemm_bf16bf16f32 is not loaded in this process");
+  MOTIF_CHECK(k > 0 && ldc >= n && lda >= (trans_a ? m : k) && ldb >= (trans_b ? k : n),
+              "bf16_gemm_rows: row strides {}/{}/{} do not fit [{}, {}]·[{}, {}]", lda, ldb, ldc, m, k, k, n);
+  const bool recording = gemm_profile::recording();
+  const auto start = std::chrono::steady_clock::now();
+  const int status = dnnl_bf16_gemm()(trans_a ? 'T' : 'N', trans_b ? 'T' : 'N', m, n, k, alpha, a, lda, b, ldb, beta,
+                                      c, ldc);
+  MOTIF_CHECK(status == 0, "oneDNN: dnnl_gemm_bf16bf16f32 failed (status {}) on [{}, {}]·[{}, {}]", status, m, k, k, n);
+  if (!recording) return;
+  GemmShapeTime call;
+  call.m = m, call.n = n, call.k = k, call.trans_a = trans_a, call.trans_b = trans_b;
+  call.onednn = true, call.bf16 = true;
+  call.threads = openmp_threads();
   call.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   gemm_profile::record(call);
 }

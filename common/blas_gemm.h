@@ -19,6 +19,14 @@ namespace motif {
 void gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, float alpha, const float* a,
                int64_t lda, const float* b, int64_t ldb, float beta, float* c, int64_t ldc);
 
+// The same with a and b in bf16 (raw bits) and c in fp32: oneDNN's dnnl_gemm_bf16bf16f32, which
+// multiplies in bf16 and accumulates in fp32 (AVX-512 BF16 here: ~2x the fp32 GEMM). Only when
+// onednn_bf16_gemm().
+void bf16_gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, float alpha, const uint16_t* a,
+                    int64_t lda, const uint16_t* b, int64_t ldb, float beta, float* c, int64_t ldc);
+// dnnl_gemm_bf16bf16f32 is loaded and the bf16_gemm kernel is on.
+bool onednn_bf16_gemm();
+
 // Whether gemm_rows (and the fp32 products built on it) go to oneDNN: dnnl_sgemm is loaded and the
 // onednn_gemm kernel is on (common/kernels.h).
 bool onednn_sgemm();

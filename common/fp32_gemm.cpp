@@ -10,25 +10,34 @@ namespace motif {
 namespace {
 
 // A matrix as gemm_rows takes it: row-major storage of x or of xᵀ.
+template <typename T>
 struct Operand {
-  const float* data;
+  const T* data;
   int64_t ld;
   bool trans;
   at::Tensor copy;  // keeps a contiguous copy alive when x had neither layout
 };
 
-Operand operand(const at::Tensor& x) {
+// T: float, or uint16_t for bf16's bits.
+template <typename T>
+Operand<T> operand(const at::Tensor& x) {
+  auto ptr = [](const at::Tensor& t) { return static_cast<const T*>(t.data_ptr()); };
   const int64_t rows = x.size(0), cols = x.size(1);
   if (x.stride(1) == 1 || cols == 1) {  // rows contiguous
     const int64_t ld = rows > 1 ? x.stride(0) : cols;
-    if (ld >= cols && ld > 0) return {x.data_ptr<float>(), ld, false, {}};
+    if (ld >= cols && ld > 0) return {ptr(x), ld, false, {}};
   }
   if (x.stride(0) == 1 || rows == 1) {  // columns contiguous: xᵀ is row-major
     const int64_t ld = cols > 1 ? x.stride(1) : rows;
-    if (ld >= rows && ld > 0) return {x.data_ptr<float>(), ld, true, {}};
+    if (ld >= rows && ld > 0) return {ptr(x), ld, true, {}};
   }
   auto c = x.contiguous();
-  return {c.data_ptr<float>(), cols, false, c};
+  return {ptr(c), cols, false, c};
+}
+
+// fp32 a times bf16 b (a frozen weight).
+bool bf16_weight(const at::Tensor& a, const at::Tensor& b) {
+  return a.scalar_type() == at::kFloat && b.scalar_type() == at::kBFloat16;
 }
 
 bool on_gemm_rows(const at::Tensor& a, const at::Tensor& b) {
@@ -44,6 +53,11 @@ void check_2d(const at::Tensor& a, const at::Tensor& b) {
 
 at::Tensor fp32_mm(const at::Tensor& a, const at::Tensor& b, float alpha) {
   check_2d(a, b);
+  if (bf16_weight(a, b)) {
+    auto out = at::empty({a.size(0), b.size(1)}, a.options());
+    fp32_mm_out(out, a, b, alpha, 0.0f);
+    return out;
+  }
   if (!on_gemm_rows(a, b)) return alpha == 1.0f ? at::mm(a, b) : at::mm(a, b).mul_(alpha);
   auto out = at::empty({a.size(0), b.size(1)}, a.options());
   fp32_mm_out(out, a, b, alpha, 0.0f);
@@ -54,6 +68,26 @@ void fp32_mm_out(const at::Tensor& out, const at::Tensor& a, const at::Tensor& b
   check_2d(a, b);
   MOTIF_CHECK(out.dim() == 2 && out.size(0) == a.size(0) && out.size(1) == b.size(1), "fp32_mm_out: out [{}] for [{}]·[{}]",
               fmt::join(out.sizes(), ", "), fmt::join(a.sizes(), ", "), fmt::join(b.sizes(), ", "));
+  if (bf16_weight(a, b) && out.scalar_type() == at::kFloat) {
+    const auto a16 = a.to(at::kBFloat16);  // keeps a's layout (rows or columns contiguous)
+    if (!onednn_bf16_gemm() || out.size(0) == 0 || out.size(1) == 0 || a.size(1) == 0) {
+      const auto product = at::mm(a16, b).to(at::kFloat);  // ATen's bf16 matmul (a bf16 result)
+      auto o = out;
+      if (beta == 0.0f) {
+        o.copy_(product).mul_(alpha);
+      } else {
+        o.mul_(beta).add_(product, alpha);
+      }
+      return;
+    }
+    MOTIF_CHECK(out.stride(1) == 1 || out.size(1) == 1, "fp32_mm_out: out needs contiguous rows (strides [{}])",
+                fmt::join(out.strides(), ", "));
+    const auto A = operand<uint16_t>(a16), B = operand<uint16_t>(b);
+    const int64_t ldc = out.size(0) > 1 ? out.stride(0) : out.size(1);
+    bf16_gemm_rows(A.trans, B.trans, a.size(0), b.size(1), a.size(1), alpha, A.data, A.ld, B.data, B.ld, beta,
+                   out.data_ptr<float>(), ldc);
+    return;
+  }
   if (!on_gemm_rows(a, b) || out.scalar_type() != at::kFloat) {
     auto o = out;  // addmm_ writes through the view
     o.addmm_(a, b, beta, alpha);
@@ -61,7 +95,7 @@ void fp32_mm_out(const at::Tensor& out, const at::Tensor& a, const at::Tensor& b
   }
   MOTIF_CHECK(out.stride(1) == 1 || out.size(1) == 1, "fp32_mm_out: out needs contiguous rows (strides [{}])",
               fmt::join(out.strides(), ", "));
-  const auto A = operand(a), B = operand(b);
+  const auto A = operand<float>(a), B = operand<float>(b);
   const int64_t ldc = out.size(0) > 1 ? out.stride(0) : out.size(1);
   gemm_rows(A.trans, B.trans, a.size(0), b.size(1), a.size(1), alpha, A.data, A.ld, B.data, B.ld, beta,
             out.data_ptr<float>(), ldc);

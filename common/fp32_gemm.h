@@ -5,6 +5,10 @@
 //
 // Operands: 2-D fp32 tensors with contiguous rows or columns (a transposed view enters as op = T,
 // without a copy); anything else is copied first.
+//
+// b may be bf16 (frozen weights under train.bf16) while a is fp32: a is rounded to bf16 (round to
+// nearest even, as .to(kBFloat16)) and the product runs on oneDNN's gemm_bf16bf16f32 with fp32
+// accumulation and an fp32 result (kernel bf16_gemm; else at::mm in bf16, cast back to fp32).
 #pragma once
 
 #include <ATen/core/Tensor.h>

@@ -11,7 +11,7 @@
 namespace motif::gemm_profile {
 namespace {
 
-using Key = std::tuple<int64_t, int64_t, int64_t, bool, bool, bool, int>;
+using Key = std::tuple<int64_t, int64_t, int64_t, bool, bool, bool, bool, int>;
 
 struct Recorder {
   std::atomic<bool> on{false};
@@ -40,7 +40,7 @@ void clear() {
 void record(const GemmShapeTime& call) {
   auto& r = recorder();
   std::lock_guard<std::mutex> lock(r.mutex);
-  auto& row = r.rows[Key{call.m, call.n, call.k, call.trans_a, call.trans_b, call.onednn, call.threads}];
+  auto& row = r.rows[Key{call.m, call.n, call.k, call.trans_a, call.trans_b, call.onednn, call.bf16, call.threads}];
   if (row.calls == 0) row = call, row.calls = 0, row.seconds = 0;
   row.calls += 1;
   row.seconds += call.seconds;
@@ -66,7 +66,7 @@ std::string table(int64_t steps, int rows) {
   for (size_t i = 0; i < all.size() && static_cast<int>(i) < rows; ++i) {
     const auto& s = all[i];
     out += fmt::format("| [{}, {}]{}·[{}, {}]{} | {}, {} | {:.1f} | {:.2f} | {:.0f} | {:.1f}% |\n", s.m, s.k,
-                       s.trans_a ? "ᵀ" : "", s.k, s.n, s.trans_b ? "ᵀ" : "", s.onednn ? "oneDNN" : "BLAS", s.threads,
+                       s.trans_a ? "ᵀ" : "", s.k, s.n, s.trans_b ? "ᵀ" : "", s.bf16 ? "oneDNN bf16" : s.onednn ? "oneDNN" : "BLAS", s.threads,
                        static_cast<double>(s.calls) / n, s.seconds / n * 1e3, s.gflops(),
                        seconds > 0 ? 100 * s.seconds / seconds : 0.0);
   }

@@ -14,6 +14,7 @@ struct GemmShapeTime {
   int64_t m = 0, n = 0, k = 0;  // [m, k]·[k, n]
   bool trans_a = false, trans_b = false;
   bool onednn = false;           // dnnl_sgemm, else the BLAS's sgemm_
+  bool bf16 = false;             // dnnl_gemm_bf16bf16f32 (bf16 operands, fp32 result)
   int threads = 0;               // OpenMP threads (oneDNN) or OpenBLAS threads at the call
   int64_t calls = 0;
   double seconds = 0;

@@ -27,6 +27,7 @@ const char* kernel_name(Kernel k) {
     case Kernel::shared_input_linears: return "shared_input_linears";
     case Kernel::small_gemm_threads: return "small_gemm_threads";
     case Kernel::onednn_gemm: return "onednn_gemm";
+    case Kernel::bf16_gemm: return "bf16_gemm";
     case Kernel::count: break;
   }
   return "?";

@@ -12,8 +12,9 @@ namespace {
 using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
 
-// y = x·Wᵀ (+ b) for fp32 on common/fp32_gemm (oneDNN), forward and backward: dX = dY·W,
+// y = x·Wᵀ (+ b) for fp32 activations on common/fp32_gemm (oneDNN), forward and backward: dX = dY·W,
 // dW = dYᵀ·X, db = Σ dY — the products autograd's linear backward computes, on the faster GEMM.
+// W may be a frozen bf16 weight: then x and dY are rounded to bf16 for the products (fp32 results).
 struct LinearFunction : public torch::autograd::Function<LinearFunction> {
   // x [N, in], weight [out, in], bias [out] or empty
   static at::Tensor forward(AutogradContext* ctx, const at::Tensor& x, const at::Tensor& weight,
@@ -52,10 +53,14 @@ at::Tensor LinearImpl::forward(const at::Tensor& x) {
   const auto in_dtype = x.scalar_type();
   const auto rows = x.reshape({-1, in_features});                                    // [N, in]
   at::Tensor y;                                                                       // [N, out]
-  if (in_dtype == at::kFloat && weight.scalar_type() == at::kFloat && onednn_sgemm()) {
+  // fp32 on oneDNN; or frozen bf16 weights on fp32 activations (train.bf16), oneDNN's bf16 GEMM.
+  const bool fp32_gemm = weight.scalar_type() == at::kFloat && onednn_sgemm();
+  const bool bf16_gemm = weight.scalar_type() == at::kBFloat16 && !weight.requires_grad() && onednn_bf16_gemm();
+  if (in_dtype == at::kFloat && (fp32_gemm || bf16_gemm)) {
     y = LinearFunction::apply(rows, weight, bias.defined() ? bias : at::empty({0}, weight.options()));
   } else {
-    y = at::linear(rows.to(weight.scalar_type()), weight, bias).to(in_dtype);
+    const auto dtype = weight.scalar_type();  // a bias kept in fp32 beside a bf16 weight follows it
+    y = at::linear(rows.to(dtype), weight, bias.defined() ? bias.to(dtype) : bias).to(in_dtype);
   }
   if (delta_) delta_->add_to(y, rows);
   auto shape = x.sizes().vec();

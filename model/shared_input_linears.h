@@ -3,7 +3,8 @@
 // s_i·(x·A_iᵀ)·B_iᵀ accumulated into its own columns. One autograd Function: backward accumulates
 // dX = Σ dY_i·W_i + dT·[A] in the GEMMs (beta 1) instead of one dX per linear plus their sums.
 //
-// Taken for fp32 on oneDNN with frozen, bias-free base weights, and either no deltas or a
+// Taken for fp32 activations on oneDNN with frozen, bias-free base weights (fp32, or all bf16 on
+// oneDNN's bf16 GEMM under train.bf16), and either no deltas or a
 // low-rank delta (LoRA without active dropout) on every linear (kernel shared_input_linears);
 // anything else runs each Linear's own forward. Results equal the separate Linears to float
 // rounding (tests/model/fused_ops_test.cpp).

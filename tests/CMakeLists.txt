@@ -10,6 +10,7 @@ add_dependencies(motif_test_support motif)
 motif_test(model_tests
   SRCS model/safetensors_test.cpp model/llava_parity_test.cpp model/weight_loader_test.cpp
        model/cli_test.cpp model/shared_prefix_test.cpp model/fused_ops_test.cpp model/vector_kernels_test.cpp
+       model/bf16_gemm_test.cpp
   DEPS motif_model motif_lora)
 
 motif_test(data_tests

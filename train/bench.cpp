@@ -215,8 +215,9 @@ class VariantRunner {
     sh.backward = train_;
     sh.lora_rank = session_.adapter && !session_.adapter->merged() ? session_.adapter->config().r : 0;
     sh.language_model_trainable = config.trainable.language_model;
-    // fp32 runs causal self-attention in row blocks (the prefix; plain prompts' full sequences).
-    const bool blocks = !config.train.bf16 && kernels.fused(Kernel::causal_blocks);
+    // Causal self-attention runs in row blocks (the prefix; plain prompts' full sequences); the
+    // activations are fp32 under train.bf16 too.
+    const bool blocks = kernels.fused(Kernel::causal_blocks);
     sh.causal_blocks = blocks ? model::causal_blocks(sh.shared_prefix ? sh.prefix : sequence) : 1;
     r.flops = count_step_flops(mc, sh);
     r.cached_features = maker_->cached_features();

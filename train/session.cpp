@@ -8,9 +8,11 @@
 #include "lora/adapter_io.h"
 #include "lora/inject.h"
 #include "model/checkpoint.h"
+#include "model/linear.h"
 #include "model/safetensors.h"
 
 #include <filesystem>
+#include <set>
 
 namespace motif::train {
 
@@ -78,10 +80,19 @@ void select_trainable(Session& s) {
     s.trainable.emplace_back(n, item.value());
   }
   if (s.config.train.bf16) {
-    // bf16 for everything frozen (oneDNN bf16 GEMMs); trainable tensors stay fp32 masters.
+    // The frozen linears' weights in bf16 (oneDNN's bf16 GEMMs on fp32 activations); every other
+    // frozen tensor — norms, embeddings, biases — in fp32, also when the checkpoint was bf16
+    // (model.dtype bf16), so the activations and the fused kernels stay fp32. The trainable
+    // masters are fp32 already (checked above).
     at::NoGradGuard no_grad;
+    std::set<const c10::TensorImpl*> linear_weights;
+    for (const auto& module : s.model->modules(/*include_self=*/false)) {
+      if (auto* linear = module->as<model::LinearImpl>()) linear_weights.insert(linear->weight.unsafeGetTensorImpl());
+    }
     for (auto& p : s.model->parameters()) {
-      if (!p.requires_grad() && p.scalar_type() == at::kFloat) p.set_data(p.to(at::kBFloat16));
+      if (p.requires_grad() || !p.is_floating_point()) continue;
+      const auto dtype = linear_weights.count(p.unsafeGetTensorImpl()) > 0 ? at::kBFloat16 : at::kFloat;
+      if (p.scalar_type() != dtype) p.set_data(p.to(dtype));
     }
   }
 }
