@@ -66,6 +66,7 @@ void select_trainable(Session& s) {
     }
   }
   const auto& tr = s.config.trainable;
+  int64_t widened = 0;
   for (auto& item : s.model->named_parameters(/*recurse=*/true)) {
     const auto& n = item.key();
     if (n.find(".lora_A.") != std::string::npos || n.find(".lora_B.") != std::string::npos) continue;
@@ -73,17 +74,22 @@ void select_trainable(Session& s) {
                     (tr.vision_tower && n.rfind("vision_tower.", 0) == 0) ||
                     (tr.language_model && n.rfind("language_model.", 0) == 0);
     if (!on) continue;
-    MOTIF_CHECK(item.value().scalar_type() == at::kFloat,
-                "{} trains but is stored as {}; use model.dtype f32 for trainable base weights", n,
-                c10::toString(item.value().scalar_type()));
+    if (item.value().scalar_type() != at::kFloat) {
+      // Stored in bf16 (model.dtype bf16, e.g. the 7B config's projector): it trains as an fp32
+      // master that starts from the stored values (the widening is exact).
+      at::NoGradGuard no_grad;
+      item.value().set_data(item.value().to(at::kFloat));
+      ++widened;
+    }
     item.value().set_requires_grad(true);
     s.trainable.emplace_back(n, item.value());
   }
+  if (widened > 0) log_info("trainable: {} tensors stored in bf16 train as fp32 masters", widened);
   if (s.config.train.bf16) {
     // The frozen linears' weights in bf16 (oneDNN's bf16 GEMMs on fp32 activations); every other
     // frozen tensor — norms, embeddings, biases — in fp32, also when the checkpoint was bf16
     // (model.dtype bf16), so the activations and the fused kernels stay fp32. The trainable
-    // masters are fp32 already (checked above).
+    // masters are fp32 already (widened above).
     at::NoGradGuard no_grad;
     std::set<const c10::TensorImpl*> linear_weights;
     for (const auto& module : s.model->modules(/*include_self=*/false)) {

@@ -155,31 +155,36 @@ TEST_F(FeatureCacheTest, VisionHashIdentifiesTheTowerWeights) {
 }
 
 // train.bf16: the frozen linears' weights become bf16, every other frozen tensor (norms,
-// embeddings, biases) stays fp32 so activations stay fp32, trainable tensors are fp32 masters;
-// the tower's hash changes with its linears' dtype.
+// embeddings, biases) stays fp32 so activations stay fp32, trainable tensors are fp32 masters —
+// also from a bf16 model (model.dtype bf16, as the 7B config), whose trainable projector is
+// widened to fp32. The tower's hash changes with its linears' dtype.
 TEST_F(FeatureCacheTest, Bf16SessionHasBf16FrozenLinearsAndFp32EverythingElse) {
-  auto overrides = tiny_overrides(base_shards(), 1);
-  overrides.push_back("train.bf16=true");
-  Session s = open_session(load_train_config(test::repo_root() + "/configs/tiny.yaml", overrides));
-  select_trainable(s);
-  int64_t bf16_linears = 0;
-  for (const auto& module : s.model->modules(/*include_self=*/false)) {
-    auto* linear = module->as<model::LinearImpl>();
-    if (linear == nullptr) continue;
-    const auto expected = linear->weight.requires_grad() ? at::kFloat : at::kBFloat16;
-    EXPECT_EQ(linear->weight.scalar_type(), expected);
-    bf16_linears += expected == at::kBFloat16;
+  for (const std::string stored : {"f32", "bf16"}) {
+    auto overrides = tiny_overrides(base_shards(), 1);
+    overrides.push_back("train.bf16=true");
+    overrides.push_back("model.dtype=" + stored);
+    Session s = open_session(load_train_config(test::repo_root() + "/configs/tiny.yaml", overrides));
+    select_trainable(s);
+    int64_t bf16_linears = 0;
+    for (const auto& module : s.model->modules(/*include_self=*/false)) {
+      auto* linear = module->as<model::LinearImpl>();
+      if (linear == nullptr) continue;
+      const auto expected = linear->weight.requires_grad() ? at::kFloat : at::kBFloat16;
+      EXPECT_EQ(linear->weight.scalar_type(), expected) << stored;
+      bf16_linears += expected == at::kBFloat16;
+    }
+    EXPECT_GT(bf16_linears, 0);
+    int64_t fp32_frozen = 0;
+    for (const auto& item : s.model->named_parameters()) {
+      if (item.value().scalar_type() == at::kBFloat16) continue;  // a linear's weight, checked above
+      EXPECT_EQ(item.value().scalar_type(), at::kFloat) << stored << ": " << item.key();
+      fp32_frozen += !item.value().requires_grad();
+    }
+    EXPECT_GT(fp32_frozen, 0) << "norms and embeddings stay fp32";
+    ASSERT_FALSE(s.trainable.empty());
+    for (const auto& [name, t] : s.trainable) EXPECT_EQ(t.scalar_type(), at::kFloat) << stored << ": " << name;
+    EXPECT_NE(model::vision_weights_hash(*s.model), model::vision_weights_hash(*tiny_session(base_shards(), 1).model));
   }
-  EXPECT_GT(bf16_linears, 0);
-  int64_t fp32_frozen = 0;
-  for (const auto& item : s.model->named_parameters()) {
-    if (item.value().scalar_type() == at::kBFloat16) continue;  // a linear's weight, checked above
-    EXPECT_EQ(item.value().scalar_type(), at::kFloat) << item.key();
-    fp32_frozen += !item.value().requires_grad();
-  }
-  EXPECT_GT(fp32_frozen, 0) << "norms and embeddings stay fp32";
-  for (const auto& [name, t] : s.trainable) EXPECT_EQ(t.scalar_type(), at::kFloat) << name;
-  EXPECT_NE(model::vision_weights_hash(*s.model), model::vision_weights_hash(*tiny_session(base_shards(), 1).model));
 }
 
 TEST_F(FeatureCacheTest, CachedFeaturesEqualTheTower) {
