@@ -44,6 +44,13 @@ bool on_gemm_rows(const at::Tensor& a, const at::Tensor& b) {
   return onednn_sgemm() && a.scalar_type() == at::kFloat && b.scalar_type() == at::kFloat && a.size(1) > 0;
 }
 
+// The output's row stride for the GEMM; its rows must be contiguous.
+int64_t output_ld(const at::Tensor& out) {
+  MOTIF_CHECK(out.stride(1) == 1 || out.size(1) == 1, "fp32_mm_out: out needs contiguous rows (strides [{}])",
+              fmt::join(out.strides(), ", "));
+  return out.size(0) > 1 ? out.stride(0) : out.size(1);
+}
+
 void check_2d(const at::Tensor& a, const at::Tensor& b) {
   MOTIF_CHECK(a.dim() == 2 && b.dim() == 2 && a.size(1) == b.size(0), "fp32_mm: cannot multiply [{}] by [{}]",
               fmt::join(a.sizes(), ", "), fmt::join(b.sizes(), ", "));
@@ -80,12 +87,9 @@ void fp32_mm_out(const at::Tensor& out, const at::Tensor& a, const at::Tensor& b
       }
       return;
     }
-    MOTIF_CHECK(out.stride(1) == 1 || out.size(1) == 1, "fp32_mm_out: out needs contiguous rows (strides [{}])",
-                fmt::join(out.strides(), ", "));
     const auto A = operand<uint16_t>(a16), B = operand<uint16_t>(b);
-    const int64_t ldc = out.size(0) > 1 ? out.stride(0) : out.size(1);
     bf16_gemm_rows(A.trans, B.trans, a.size(0), b.size(1), a.size(1), alpha, A.data, A.ld, B.data, B.ld, beta,
-                   out.data_ptr<float>(), ldc);
+                   out.data_ptr<float>(), output_ld(out));
     return;
   }
   if (!on_gemm_rows(a, b) || out.scalar_type() != at::kFloat) {
@@ -93,12 +97,9 @@ void fp32_mm_out(const at::Tensor& out, const at::Tensor& a, const at::Tensor& b
     o.addmm_(a, b, beta, alpha);
     return;
   }
-  MOTIF_CHECK(out.stride(1) == 1 || out.size(1) == 1, "fp32_mm_out: out needs contiguous rows (strides [{}])",
-              fmt::join(out.strides(), ", "));
   const auto A = operand<float>(a), B = operand<float>(b);
-  const int64_t ldc = out.size(0) > 1 ? out.stride(0) : out.size(1);
   gemm_rows(A.trans, B.trans, a.size(0), b.size(1), a.size(1), alpha, A.data, A.ld, B.data, B.ld, beta,
-            out.data_ptr<float>(), ldc);
+            out.data_ptr<float>(), output_ld(out));
 }
 
 }  // namespace motif
