@@ -99,6 +99,9 @@ void for_each_block(const Dims& m, F&& f) {
   });
 }
 
+// x itself when its last dim is contiguous (what Matrices needs), else a contiguous copy.
+at::Tensor rows_contiguous(const at::Tensor& x) { return x.stride(-1) == 1 ? x : x.contiguous(); }
+
 // A float tensor's matrices (its last two dims, rows contiguous) by index, for gemm_rows.
 class Matrices {
  public:
@@ -289,9 +292,12 @@ struct BlockAttentionFunction : public torch::autograd::Function<BlockAttentionF
   // q [B, H, T, d]; k, v [B, Hkv, T, d]; mask [1 or B, 1, T, T] or empty -> out [B, T, H·d]
   static at::Tensor forward(AutogradContext* ctx, const at::Tensor& q_in, const at::Tensor& k_in,
                             const at::Tensor& v_in, const at::Tensor& mask, int64_t blocks) {
-    const auto q = q_in.contiguous(), k = k_in.contiguous(), v = v_in.contiguous();
+    // The projections' (B, T, H, d) layout seen as (B, H, T, d) is read in place (GEMM row stride
+    // H·d); the output is written in (B, T, H, d), so returning (B, T, H·d) is a view.
+    const auto q = rows_contiguous(q_in), k = rows_contiguous(k_in), v = rows_contiguous(v_in);
     const auto m = dims_of(q, k, blocks);
-    auto out = at::empty({m.batch, m.heads, m.t, m.d}, q.options());
+    const auto out_rows = at::empty({m.batch, m.t, m.heads, m.d}, q.options());
+    const auto out = out_rows.transpose(1, 2);  // (B, H, T, d)
     const Matrices Q(q, "q"), K(k, "k"), V(v, "v"), O(out, "out");
     variable_list saved = {q, k, v};
     for (int64_t b = 0; b < m.batch; ++b) {
@@ -327,7 +333,7 @@ struct BlockAttentionFunction : public torch::autograd::Function<BlockAttentionF
     }
     ctx->save_for_backward(saved);
     ctx->saved_data["blocks"] = blocks;
-    return out.transpose(1, 2).reshape({m.batch, m.t, m.heads * m.d});
+    return out_rows.view({m.batch, m.t, m.heads * m.d});
   }
 
   static variable_list backward(AutogradContext* ctx, variable_list grads) {
@@ -335,7 +341,8 @@ struct BlockAttentionFunction : public torch::autograd::Function<BlockAttentionF
     const auto &q = saved[0], &k = saved[1], &v = saved[2];
     const auto m = dims_of(q, k, ctx->saved_data["blocks"].toInt());
     // (B, T, H·d) -> (B, H, T, d)
-    const auto dout = grads[0].reshape({m.batch, m.t, m.heads, m.d}).transpose(1, 2).contiguous();
+    const auto dout = rows_contiguous(grads[0].reshape({m.batch, m.t, m.heads, m.d}).transpose(1, 2));
+    // In q, k and v's own layouts (empty_like keeps a transposed view's strides).
     auto dq = at::empty_like(q), dk = at::empty_like(k), dv = at::empty_like(v);
     const Matrices Q(q, "q"), K(k, "k"), V(v, "v"), dO(dout, "dout"), dQ(dq, "dq"), dK(dk, "dk"), dV(dv, "dv");
     for (int64_t b = 0; b < m.batch; ++b) {
