@@ -55,11 +55,37 @@ bool onednn_bf16_gemm() { return dnnl_bf16_gemm() != nullptr && fused(Kernel::bf
 
 namespace {
 
+// A non-empty inner dimension and row strides that hold op(a) [m, k], op(b) [k, n] and c [m, n].
+void check_strides(const char* what, bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, int64_t lda,
+                   int64_t ldb, int64_t ldc) {
+  MOTIF_CHECK(k > 0, "{}: empty inner dimension", what);
+  MOTIF_CHECK(ldc >= n && lda >= (trans_a ? m : k) && ldb >= (trans_b ? k : n),
+              "{}: row strides {}/{}/{} too small for [{}, {}]·[{}, {}]", what, lda, ldb, ldc, m, k, k, n);
+}
+
+// Runs the product; while the GEMM profile records, times it into the row of `call` (its shape,
+// engine and threads filled in).
+template <typename F>
+void run_recorded(GemmShapeTime call, F&& product) {
+  if (!gemm_profile::recording()) {
+    product();
+    return;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  product();
+  call.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  gemm_profile::record(call);
+}
+
+GemmShapeTime shape_of(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k) {
+  GemmShapeTime call;
+  call.m = m, call.n = n, call.k = k, call.trans_a = trans_a, call.trans_b = trans_b;
+  return call;
+}
+
 void gemm_rows_unrecorded(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, float alpha, const float* a,
                           int64_t lda, const float* b, int64_t ldb, float beta, float* c, int64_t ldc) {
-  MOTIF_CHECK(k > 0, "gemm_rows: empty inner dimension");
-  MOTIF_CHECK(ldc >= n && lda >= (trans_a ? m : k) && ldb >= (trans_b ? k : n),
-              "gemm_rows: row strides {}/{}/{} too small for [{}, {}]·[{}, {}]", lda, ldb, ldc, m, k, k, n);
+  check_strides("gemm_rows", trans_a, trans_b, m, n, k, lda, ldb, ldc);
   const char ta = trans_a ? 'T' : 'N', tb = trans_b ? 'T' : 'N';
   if (onednn_sgemm()) {
     const int status = dnnl_sgemm()(ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
@@ -78,38 +104,26 @@ void gemm_rows_unrecorded(bool trans_a, bool trans_b, int64_t m, int64_t n, int6
 void gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, float alpha, const float* a,
                int64_t lda, const float* b, int64_t ldb, float beta, float* c, int64_t ldc) {
   if (m == 0 || n == 0) return;
-  if (!gemm_profile::recording()) {
-    gemm_rows_unrecorded(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
-    return;
-  }
-  GemmShapeTime call;
-  call.m = m, call.n = n, call.k = k, call.trans_a = trans_a, call.trans_b = trans_b;
+  auto call = shape_of(trans_a, trans_b, m, n, k);
   call.onednn = onednn_sgemm();
   call.threads = call.onednn ? openmp_threads() : openblas_threads();
-  const auto start = std::chrono::steady_clock::now();
-  gemm_rows_unrecorded(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
-  call.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  gemm_profile::record(call);
+  run_recorded(call, [&] { gemm_rows_unrecorded(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc); });
 }
 
 void bf16_gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, float alpha, const uint16_t* a,
                     int64_t lda, const uint16_t* b, int64_t ldb, float beta, float* c, int64_t ldc) {
   if (m == 0 || n == 0) return;
   MOTIF_CHECK(dnnl_bf16_gemm() != nullptr, "oneDNN: dnnl_gemm_bf16bf16f32 is not loaded in this process");
-  MOTIF_CHECK(k > 0 && ldc >= n && lda >= (trans_a ? m : k) && ldb >= (trans_b ? k : n),
-              "bf16_gemm_rows: row strides {}/{}/{} do not fit [{}, {}]·[{}, {}]", lda, ldb, ldc, m, k, k, n);
-  const bool recording = gemm_profile::recording();
-  const auto start = std::chrono::steady_clock::now();
-  const int status = dnnl_bf16_gemm()(trans_a ? 'T' : 'N', trans_b ? 'T' : 'N', m, n, k, alpha, a, lda, b, ldb, beta,
-                                      c, ldc);
-  MOTIF_CHECK(status == 0, "oneDNN: dnnl_gemm_bf16bf16f32 failed (status {}) on [{}, {}]·[{}, {}]", status, m, k, k, n);
-  if (!recording) return;
-  GemmShapeTime call;
-  call.m = m, call.n = n, call.k = k, call.trans_a = trans_a, call.trans_b = trans_b;
+  check_strides("bf16_gemm_rows", trans_a, trans_b, m, n, k, lda, ldb, ldc);
+  auto call = shape_of(trans_a, trans_b, m, n, k);
   call.onednn = true, call.bf16 = true;
   call.threads = openmp_threads();
-  call.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  gemm_profile::record(call);
+  run_recorded(call, [&] {
+    const int status = dnnl_bf16_gemm()(trans_a ? 'T' : 'N', trans_b ? 'T' : 'N', m, n, k, alpha, a, lda, b, ldb,
+                                        beta, c, ldc);
+    MOTIF_CHECK(status == 0, "oneDNN: dnnl_gemm_bf16bf16f32 failed (status {}) on [{}, {}]·[{}, {}]", status, m, k,
+                k, n);
+  });
 }
 
 }  // namespace motif

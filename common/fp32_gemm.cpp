@@ -60,12 +60,7 @@ void check_2d(const at::Tensor& a, const at::Tensor& b) {
 
 at::Tensor fp32_mm(const at::Tensor& a, const at::Tensor& b, float alpha) {
   check_2d(a, b);
-  if (bf16_weight(a, b)) {
-    auto out = at::empty({a.size(0), b.size(1)}, a.options());
-    fp32_mm_out(out, a, b, alpha, 0.0f);
-    return out;
-  }
-  if (!on_gemm_rows(a, b)) return alpha == 1.0f ? at::mm(a, b) : at::mm(a, b).mul_(alpha);
+  if (!bf16_weight(a, b) && !on_gemm_rows(a, b)) return alpha == 1.0f ? at::mm(a, b) : at::mm(a, b).mul_(alpha);
   auto out = at::empty({a.size(0), b.size(1)}, a.options());
   fp32_mm_out(out, a, b, alpha, 0.0f);
   return out;

@@ -10,6 +10,7 @@
 #include "common/blas_threads.h"
 #include "common/fp32_gemm.h"
 #include "common/kernels.h"
+#include "common/parallel_rows.h"
 #include "common/vector_math.h"
 #include "model/module_util.h"
 
@@ -32,9 +33,7 @@ void softmax_backward_(at::Tensor& dprobs, const at::Tensor& probs) {
   const int64_t n = probs.size(-1);
   const float* p = probs.data_ptr<float>();
   float* dp = dprobs.data_ptr<float>();
-  at::parallel_for(0, probs.numel() / n, kSoftmaxGrain, [&](int64_t begin, int64_t end) {
-    for (int64_t r = begin; r < end; ++r) vec::softmax_backward_row(p + r * n, dp + r * n, n);
-  });
+  parallel_rows(probs.numel() / n, kSoftmaxGrain, [&](int64_t r) { vec::softmax_backward_row(p + r * n, dp + r * n, n); });
 }
 
 // bmm for many small matrices (a group's per-prompt blocks, 90x64x90 at MotIF's shapes), forward
@@ -155,12 +154,10 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
     const float* own_rows = own.data_ptr<float>();
     const float* prefix_rows = prefix.numel() > 0 ? prefix.data_ptr<float>() : nullptr;
     const int64_t n = m.p + m.s;
-    at::parallel_for(0, m.groups * m.heads * m.per_group * m.t, kSoftmaxGrain, [&](int64_t begin, int64_t end) {
-      for (int64_t r = begin; r < end; ++r) {
-        const int64_t t = r % m.t, k = r / m.t % m.per_group, g = r / (m.t * m.per_group * m.heads);
-        vec::softmax_row(scores + r * n, n, prefix_rows != nullptr ? prefix_rows + g * m.p : nullptr, m.p,
-                         own_rows + ((g * m.per_group + k) * m.t + t) * m.s);
-      }
+    parallel_rows(m.groups * m.heads * m.per_group * m.t, kSoftmaxGrain, [&](int64_t r) {
+      const int64_t t = r % m.t, k = r / m.t % m.per_group, g = r / (m.t * m.per_group * m.heads);
+      vec::softmax_row(scores + r * n, n, prefix_rows != nullptr ? prefix_rows + g * m.p : nullptr, m.p,
+                       own_rows + ((g * m.per_group + k) * m.t + t) * m.s);
     });
   }
 
@@ -317,11 +314,9 @@ struct BlockAttentionFunction : public torch::autograd::Function<BlockAttentionF
         } else {  // row (h, i) gets mask_b[r0 + i, 0:keys]
           float* scores = probs.data_ptr<float>();
           const float* mask_rows = mask_b.numel() > 0 ? mask_b.data_ptr<float>() : nullptr;
-          at::parallel_for(0, m.heads * rows, kSoftmaxGrain, [&](int64_t begin, int64_t end) {
-            for (int64_t r = begin; r < end; ++r) {
-              vec::softmax_row(scores + r * keys, keys, mask_rows != nullptr ? mask_rows + (r0 + r % rows) * m.t : nullptr,
-                               keys);
-            }
+          parallel_rows(m.heads * rows, kSoftmaxGrain, [&](int64_t r) {
+            vec::softmax_row(scores + r * keys, keys, mask_rows != nullptr ? mask_rows + (r0 + r % rows) * m.t : nullptr,
+                             keys);
           });
         }
         parallel_gemms(m.heads, [&](int64_t h) {  // (rows, keys)·(keys, d)

@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include "common/kernels.h"
+#include "common/parallel_rows.h"
 
 namespace motif::model {
 namespace {
@@ -16,12 +17,10 @@ using torch::autograd::variable_list;
 template <typename F>
 void for_each_head_row(const float* in, const float* cos, const float* sin, int64_t rows, int64_t heads, int64_t d,
                        float* out, F&& f) {
-  at::parallel_for(0, rows, 64, [&](int64_t begin, int64_t end) {
-    for (int64_t r = begin; r < end; ++r) {
-      for (int64_t h = 0; h < heads; ++h) {
-        const int64_t at = (r * heads + h) * d;
-        f(in + at, cos + r * d, sin + r * d, out + at);
-      }
+  parallel_rows(rows, 64, [&](int64_t r) {
+    for (int64_t h = 0; h < heads; ++h) {
+      const int64_t at = (r * heads + h) * d;
+      f(in + at, cos + r * d, sin + r * d, out + at);
     }
   });
 }

@@ -4,6 +4,7 @@
 
 #include "common/error.h"
 #include "common/kernels.h"
+#include "common/parallel_rows.h"
 #include "common/vector_math.h"
 #include "model/module_util.h"
 
@@ -16,14 +17,6 @@ using torch::autograd::variable_list;
 // Rows per parallel task ([N, 1376] at the bench's shapes: 8 rows ≈ 11k elements).
 constexpr int64_t kRowGrain = 8;
 
-// f(row) for every row of [rows, ·], rows split over ATen's threads.
-template <typename F>
-void for_each_row(int64_t rows, F&& f) {
-  at::parallel_for(0, rows, kRowGrain, [&](int64_t begin, int64_t end) {
-    for (int64_t r = begin; r < end; ++r) f(r);
-  });
-}
-
 struct SiluMulFunction : public torch::autograd::Function<SiluMulFunction> {
   static at::Tensor forward(AutogradContext* ctx, const at::Tensor& gate, const at::Tensor& up) {
     const int64_t rows = gate.size(0), width = gate.size(1);
@@ -31,7 +24,7 @@ struct SiluMulFunction : public torch::autograd::Function<SiluMulFunction> {
     const float *g = gate.data_ptr<float>(), *u = up.data_ptr<float>();
     float* out = h.data_ptr<float>();
     const int64_t gs = gate.stride(0), us = up.stride(0);
-    for_each_row(rows, [&](int64_t r) { vec::silu_mul(g + r * gs, u + r * us, out + r * width, width); });
+    parallel_rows(rows, kRowGrain, [&](int64_t r) { vec::silu_mul(g + r * gs, u + r * us, out + r * width, width); });
     ctx->save_for_backward({gate, up});
     return h;
   }
@@ -44,7 +37,7 @@ struct SiluMulFunction : public torch::autograd::Function<SiluMulFunction> {
     const float *g = gate.data_ptr<float>(), *u = up.data_ptr<float>(), *d = dh.data_ptr<float>();
     float *dg = dgate.data_ptr<float>(), *du = dup.data_ptr<float>();
     const int64_t gs = gate.stride(0), us = up.stride(0);
-    for_each_row(rows, [&](int64_t r) {
+    parallel_rows(rows, kRowGrain, [&](int64_t r) {
       vec::silu_mul_backward(d + r * width, g + r * gs, u + r * us, dg + r * width, du + r * width, width);
     });
     return {dgate, dup};

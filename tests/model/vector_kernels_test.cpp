@@ -14,6 +14,7 @@
 
 #include "common/error.h"
 #include "common/kernels.h"
+#include "common/parallel_rows.h"
 #include "common/vector_math.h"
 #include "model/silu_mul.h"
 #include "tests/support/test_support.h"
@@ -35,7 +36,7 @@ TEST(ParallelFor, SplitsOverAtenThreadsInOurCode) {
   at::set_num_threads(2);
   std::mutex m;
   std::set<std::thread::id> ids;
-  at::parallel_for(0, 64, 1, [&](int64_t, int64_t) {
+  parallel_rows(64, 1, [&](int64_t) {  // what the kernels call
     std::lock_guard<std::mutex> lock(m);
     ids.insert(std::this_thread::get_id());
   });
