@@ -2,6 +2,7 @@
 
 #include <dlfcn.h>
 
+#include <atomic>
 #include <chrono>
 #include <limits>
 
@@ -51,7 +52,28 @@ bool onednn_sgemm_loaded() { return dnnl_sgemm() != nullptr; }
 
 bool onednn_sgemm() { return onednn_sgemm_loaded() && fused(Kernel::onednn_gemm); }
 
-bool onednn_bf16_gemm() { return dnnl_bf16_gemm() != nullptr && fused(Kernel::bf16_gemm); }
+namespace {
+
+std::atomic<bool> g_widened_bf16{false};
+
+bool cpu_runs_dnnl_bf16_gemm() {
+  static const bool runs = [] {
+    if (dnnl_bf16_gemm() == nullptr) return false;
+    const uint16_t one = 0x3f80;  // 1.0 in bf16
+    float c = 0.0f;
+    return dnnl_bf16_gemm()('N', 'N', 1, 1, 1, 1.0f, &one, 1, &one, 1, 0.0f, &c, 1) == 0 && c == 1.0f;
+  }();
+  return runs;
+}
+
+}  // namespace
+
+bool bf16_gemm_kernel() { return fused(Kernel::bf16_gemm); }
+
+bool native_bf16_gemm() { return !g_widened_bf16.load(std::memory_order_relaxed) && cpu_runs_dnnl_bf16_gemm(); }
+
+ScopedWidenedBf16Gemm::ScopedWidenedBf16Gemm() : previous_(g_widened_bf16.exchange(true)) {}
+ScopedWidenedBf16Gemm::~ScopedWidenedBf16Gemm() { g_widened_bf16.store(previous_); }
 
 namespace {
 
@@ -113,7 +135,7 @@ void gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, floa
 void bf16_gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, float alpha, const uint16_t* a,
                     int64_t lda, const uint16_t* b, int64_t ldb, float beta, float* c, int64_t ldc) {
   if (m == 0 || n == 0) return;
-  MOTIF_CHECK(dnnl_bf16_gemm() != nullptr, "oneDNN: dnnl_gemm_bf16bf16f32 is not loaded in this process");
+  MOTIF_CHECK(cpu_runs_dnnl_bf16_gemm(), "oneDNN: dnnl_gemm_bf16bf16f32 is not loaded in this process or does not run on this CPU");
   check_strides("bf16_gemm_rows", trans_a, trans_b, m, n, k, lda, ldb, ldc);
   auto call = shape_of(trans_a, trans_b, m, n, k);
   call.onednn = true, call.bf16 = true;

@@ -20,12 +20,28 @@ void gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, floa
                int64_t lda, const float* b, int64_t ldb, float beta, float* c, int64_t ldc);
 
 // The same with a and b in bf16 (raw bits) and c in fp32: oneDNN's dnnl_gemm_bf16bf16f32, which
-// multiplies in bf16 and accumulates in fp32 (AVX-512 BF16 here: ~2x the fp32 GEMM). Only when
-// onednn_bf16_gemm().
+// multiplies in bf16 and accumulates in fp32 (~2x the fp32 GEMM with AVX-512 BF16). Only when
+// native_bf16_gemm().
 void bf16_gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, float alpha, const uint16_t* a,
                     int64_t lda, const uint16_t* b, int64_t ldb, float beta, float* c, int64_t ldc);
-// dnnl_gemm_bf16bf16f32 is loaded and the bf16_gemm kernel is on.
-bool onednn_bf16_gemm();
+// The bf16_gemm kernel is on: fp32 activations times frozen bf16 weights take fp32_mm's own bf16
+// path (common/fp32_gemm.h) — natively when native_bf16_gemm(), else widened to fp32.
+bool bf16_gemm_kernel();
+// dnnl_gemm_bf16bf16f32 is loaded and runs on this CPU: checked once with a 1x1 product, since
+// oneDNN only implements it with AVX-512 (elsewhere it returns "unimplemented"), and not forced
+// off by ScopedWidenedBf16Gemm.
+bool native_bf16_gemm();
+// While alive, native_bf16_gemm() is false: the widened path runs on any CPU (tests, bench A/B).
+class ScopedWidenedBf16Gemm {
+ public:
+  ScopedWidenedBf16Gemm();
+  ~ScopedWidenedBf16Gemm();
+  ScopedWidenedBf16Gemm(const ScopedWidenedBf16Gemm&) = delete;
+  ScopedWidenedBf16Gemm& operator=(const ScopedWidenedBf16Gemm&) = delete;
+
+ private:
+  bool previous_;
+};
 
 // Whether gemm_rows (and the fp32 products built on it) go to oneDNN: dnnl_sgemm is loaded and the
 // onednn_gemm kernel is on (common/kernels.h).

@@ -72,7 +72,12 @@ void fp32_mm_out(const at::Tensor& out, const at::Tensor& a, const at::Tensor& b
               fmt::join(out.sizes(), ", "), fmt::join(a.sizes(), ", "), fmt::join(b.sizes(), ", "));
   if (bf16_weight(a, b) && out.scalar_type() == at::kFloat) {
     const auto a16 = a.to(at::kBFloat16);  // keeps a's layout (rows or columns contiguous)
-    if (!onednn_bf16_gemm() || out.size(0) == 0 || out.size(1) == 0 || a.size(1) == 0) {
+    if (bf16_gemm_kernel() && !native_bf16_gemm()) {
+      // No bf16 GEMM on this CPU: the same bf16 values multiplied on the fp32 GEMM (layouts kept).
+      fp32_mm_out(out, a16.to(at::kFloat), b.to(at::kFloat), alpha, beta);
+      return;
+    }
+    if (!bf16_gemm_kernel() || out.size(0) == 0 || out.size(1) == 0 || a.size(1) == 0) {
       const auto product = at::mm(a16, b).to(at::kFloat);  // ATen's bf16 matmul (a bf16 result)
       auto o = out;
       if (beta == 0.0f) {

@@ -7,8 +7,11 @@
 // without a copy); anything else is copied first.
 //
 // b may be bf16 (frozen weights under train.bf16) while a is fp32: a is rounded to bf16 (round to
-// nearest even, as .to(kBFloat16)) and the product runs on oneDNN's gemm_bf16bf16f32 with fp32
-// accumulation and an fp32 result (kernel bf16_gemm; else at::mm in bf16, cast back to fp32).
+// nearest even, as .to(kBFloat16)) and the product of the two bf16 operands accumulates in fp32
+// with an fp32 result (kernel bf16_gemm; else at::mm in bf16, cast back to fp32): on oneDNN's
+// gemm_bf16bf16f32 where this CPU runs it (AVX-512), else both operands are widened to fp32 and
+// multiplied on the fp32 GEMM — the same products (a product of two bf16 values is exact in
+// fp32), at fp32's speed, with the weight still stored in bf16.
 #pragma once
 
 #include <ATen/core/Tensor.h>

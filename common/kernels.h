@@ -23,7 +23,7 @@ enum class Kernel {
   shared_input_linears,  // model/shared_input_linears.h: q,k,v and gate,up (and their LoRA) as one product
   small_gemm_threads,  // common/blas_threads.h: small GEMMs one thread each, side by side (both engines)
   onednn_gemm,         // common/blas_gemm.h, common/fp32_gemm.h: fp32 products on oneDNN (else at::mm / BLAS)
-  bf16_gemm,           // common/fp32_gemm.h: bf16 weights x fp32 activations on oneDNN's gemm_bf16bf16f32 (else at::mm in bf16)
+  bf16_gemm,           // common/fp32_gemm.h: bf16 weights x fp32 activations, fp32 accumulation: oneDNN's gemm_bf16bf16f32, or widened to fp32 where the CPU lacks it (else at::mm in bf16)
   count
 };
 

@@ -55,7 +55,7 @@ at::Tensor LinearImpl::forward(const at::Tensor& x) {
   at::Tensor y;                                                                       // [N, out]
   // fp32 on oneDNN; or frozen bf16 weights on fp32 activations (train.bf16), oneDNN's bf16 GEMM.
   const bool fp32_gemm = weight.scalar_type() == at::kFloat && onednn_sgemm();
-  const bool bf16_gemm = weight.scalar_type() == at::kBFloat16 && !weight.requires_grad() && onednn_bf16_gemm();
+  const bool bf16_gemm = weight.scalar_type() == at::kBFloat16 && !weight.requires_grad() && bf16_gemm_kernel();
   if (in_dtype == at::kFloat && (fp32_gemm || bf16_gemm)) {
     y = LinearFunction::apply(rows, weight, bias.defined() ? bias : at::empty({0}, weight.options()));
   } else {

@@ -147,7 +147,7 @@ std::vector<at::Tensor> shared_input_linears(const std::vector<LinearImpl*>& lin
   for (auto* l : linears) {
     MOTIF_CHECK(l->in_features == in, "shared_input_linears: in_features {} != {}", l->in_features, in);
     const auto dtype = l->weight.scalar_type();
-    fused_path = fused_path && (dtype == at::kFloat || (dtype == at::kBFloat16 && onednn_bf16_gemm())) &&
+    fused_path = fused_path && (dtype == at::kFloat || (dtype == at::kBFloat16 && bf16_gemm_kernel())) &&
                  dtype == linears[0]->weight.scalar_type() && !l->weight.requires_grad() && !l->bias.defined();
     if (l->delta()) {
       const auto factors = l->delta()->low_rank();

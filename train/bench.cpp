@@ -7,6 +7,7 @@
 #include <chrono>
 #include <optional>
 
+#include "common/blas_gemm.h"
 #include "common/error.h"
 #include "common/gemm_profile.h"
 #include "common/log.h"
@@ -352,7 +353,12 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
   log_info("bench: measuring the GEMM peak (fp32, bf16) on {} threads", configured_threads());
   const auto fp32_peak = measure_gemm_peak(at::kFloat, b.peak_seconds);
   const double fp32 = fp32_peak.gflops;
-  const double bf16 = measure_gemm_peak(at::kBFloat16, b.peak_seconds).gflops;
+  const auto bf16_peak = measure_gemm_peak(at::kBFloat16, b.peak_seconds);
+  const double bf16 = bf16_peak.gflops;
+  if (config.train.bf16 && !native_bf16_gemm()) {
+    log_info("bench: this CPU has no bf16 GEMM in oneDNN (it needs AVX-512): the bf16 weights' products are "
+             "widened to fp32 (bf16 storage, fp32 speed)");
+  }
 
   std::optional<Bf16Deviation> deviation;
   if (config.train.bf16) {
@@ -413,6 +419,9 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
     r.gemm_fp32_blas_gflops = fp32_peak.blas_gflops;
     r.gemm_fp32_onednn_gflops = fp32_peak.onednn_gflops;
     r.gemm_bf16_gflops = bf16;
+    r.gemm_bf16_aten_gflops = bf16_peak.blas_gflops;
+    r.gemm_bf16_kernel_gflops = bf16_peak.onednn_gflops;
+    r.native_bf16 = native_bf16_gemm();
     r.steps = steps;
     r.seconds = {total.data / n, total.vision / n, total.forward / n, total.backward / n, total.optimizer / n};
     const double step_s = r.seconds.total();
@@ -448,8 +457,13 @@ std::string bench_report(const BenchResult& r) {
       r.gemm_fp32_onednn_gflops > 0
           ? fmt::format(" (oneDNN {:.1f}, at::mm/BLAS {:.1f})", r.gemm_fp32_onednn_gflops, r.gemm_fp32_blas_gflops)
           : "";
-  line(fmt::format("GEMM peak (measured in this run): fp32 {:.1f} GFLOP/s{} | bf16 {:.1f} GFLOP/s", r.gemm_fp32_gflops,
-                   fp32_engines, r.gemm_bf16_gflops));
+  const std::string bf16_engines =
+      r.gemm_bf16_kernel_gflops > 0
+          ? fmt::format(" (fp32 x bf16 weights {} {:.1f}, at::mm {:.1f})", r.native_bf16 ? "oneDNN" : "widened to fp32",
+                        r.gemm_bf16_kernel_gflops, r.gemm_bf16_aten_gflops)
+          : "";
+  line(fmt::format("GEMM peak (measured in this run): fp32 {:.1f} GFLOP/s{} | bf16 {:.1f} GFLOP/s{}", r.gemm_fp32_gflops,
+                   fp32_engines, r.gemm_bf16_gflops, bf16_engines));
   line(fmt::format("{} peak between the steps (ratios use it): {:.1f} GFLOP/s, mean of {} windows ({:.1f}–{:.1f})",
                    r.precision, r.peak_between_steps, r.steps, r.peak_between_min, r.peak_between_max));
   line("");

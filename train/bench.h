@@ -56,6 +56,8 @@ struct BenchResult {
   int aten_threads = 1;  // ATen's own ops (common/runtime.h: configure_threads)
   double gemm_fp32_gflops = 0, gemm_bf16_gflops = 0;  // the peaks steps are held to (best engine)
   double gemm_fp32_blas_gflops = 0, gemm_fp32_onednn_gflops = 0;  // fp32 per engine (0: not loaded)
+  double gemm_bf16_aten_gflops = 0, gemm_bf16_kernel_gflops = 0;   // bf16: at::mm; fp32 x bf16 weights
+  bool native_bf16 = false;  // the bf16 weights' products on oneDNN's bf16 GEMM (else widened to fp32)
   double peak_between_steps = 0;  // the precision used, mean of the windows between measured rounds
   double peak_between_min = 0, peak_between_max = 0;
   int64_t steps = 0, prompts_per_step = 0, tokens_per_step = 0, images_per_step = 0;

@@ -10,7 +10,8 @@ namespace motif::train {
 struct GemmPeak {
   double gflops = 0;          // the best engine: what a step at this precision is held to
   double blas_gflops = 0;     // at::mm (the system BLAS for fp32, oneDNN for bf16)
-  double onednn_gflops = 0;   // fp32 only: common/fp32_gemm.h on oneDNN (0 when not loaded)
+  double onednn_gflops = 0;   // common/fp32_gemm.h's own path (0 when not taken): fp32 on oneDNN;
+                              // bf16: fp32 activations x bf16 weights (natively, or widened)
 };
 
 // fp32 or bf16 GEMM, the best over sizes 1024 and 2048.

@@ -2,6 +2,7 @@
 
 #include <torch/torch.h>
 
+#include "common/blas_gemm.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "common/runtime.h"
@@ -99,6 +100,10 @@ void select_trainable(Session& s) {
       if (p.requires_grad() || !p.is_floating_point()) continue;
       const auto dtype = linear_weights.count(p.unsafeGetTensorImpl()) > 0 ? at::kBFloat16 : at::kFloat;
       if (p.scalar_type() != dtype) p.set_data(p.to(dtype));
+    }
+    if (!native_bf16_gemm()) {
+      log_info("train.bf16: this CPU has no bf16 GEMM in oneDNN (it needs AVX-512); the bf16 weights are widened "
+               "to fp32 for each product: half the weight memory, fp32's speed, bf16's numbers");
     }
   }
 }

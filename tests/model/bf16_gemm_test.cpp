@@ -1,7 +1,9 @@
 // train.bf16's products: frozen bf16 weights times fp32 activations on oneDNN's gemm_bf16bf16f32
-// (common/fp32_gemm.h). The activations are rounded to bf16 and the products accumulate in fp32,
-// so the result equals an fp32 product of the bf16-rounded operands to float rounding; a Linear
-// (forward and dX) and q,k,v as one shared product do the same.
+// (common/fp32_gemm.h), or — on CPUs oneDNN has no bf16 GEMM for (no AVX-512) — both operands
+// widened to fp32 on the fp32 GEMM. The activations are rounded to bf16 and the products
+// accumulate in fp32, so on either path the result equals an fp32 product of the bf16-rounded
+// operands to float rounding; a Linear (forward and dX) and q,k,v as one shared product do the
+// same. Every test runs on the widened path, and on the native one where this CPU has it.
 #include <gmock/gmock.h>
 #include <torch/torch.h>
 
@@ -17,13 +19,22 @@ namespace {
 
 at::Tensor rounded(const at::Tensor& x) { return x.to(at::kBFloat16).to(at::kFloat); }
 
-bool bf16_gemm_loaded() {
+// Runs f on oneDNN's bf16 GEMM (when this CPU runs it) and on the widened fp32 path.
+template <typename F>
+void on_each_bf16_path(F&& f) {
   ScopedKernels fused_set(KernelSet::all_fused());
-  return onednn_bf16_gemm();
+  ASSERT_TRUE(bf16_gemm_kernel());
+  if (native_bf16_gemm()) {
+    SCOPED_TRACE("native oneDNN bf16 GEMM");
+    f();
+  }
+  ScopedWidenedBf16Gemm widened;
+  ASSERT_FALSE(native_bf16_gemm());
+  SCOPED_TRACE("widened to fp32");
+  f();
 }
 
-TEST(Bf16Gemm, Fp32TimesBf16EqualsTheFp32ProductOfRoundedOperands) {
-  if (!bf16_gemm_loaded()) GTEST_SKIP() << "dnnl_gemm_bf16bf16f32 is not loaded in this process";
+TEST(Bf16Gemm, Fp32TimesBf16EqualsTheFp32ProductOfRoundedOperands) { on_each_bf16_path([] {
   at::manual_seed(21);
   const auto a = at::randn({37, 45});
   const auto w = at::randn({29, 45}).to(at::kBFloat16);  // a Linear's [out, in] weight
@@ -42,14 +53,13 @@ TEST(Bf16Gemm, Fp32TimesBf16EqualsTheFp32ProductOfRoundedOperands) {
   EXPECT_TRUE(test::all_close("dY·W", fp32_mm(dy, w), rounded(dy).mm(w.to(at::kFloat)), 1e-5));
   // The reference kernel set: ATen's bf16 matmul, whose result is rounded to bf16 as well.
   ScopedKernels reference(KernelSet::without(Kernel::bf16_gemm));
-  EXPECT_FALSE(onednn_bf16_gemm());
+  EXPECT_FALSE(bf16_gemm_kernel());
   EXPECT_TRUE(test::rel_close("ATen bf16", fp32_mm(a, w.t()), expected, 1e-2));
-}
+}); }
 
 // A frozen bf16 weight with an fp32 bias on fp32 activations: the LinearFunction path, output and
 // dX in fp32, no gradient for the weight.
-TEST(Bf16Gemm, LinearWithFrozenBf16WeightOnFp32Activations) {
-  if (!bf16_gemm_loaded()) GTEST_SKIP() << "dnnl_gemm_bf16bf16f32 is not loaded in this process";
+TEST(Bf16Gemm, LinearWithFrozenBf16WeightOnFp32Activations) { on_each_bf16_path([] {
   at::manual_seed(22);
   Linear lin(48, 40, /*has_bias=*/true, at::TensorOptions().dtype(at::kFloat));
   {
@@ -68,11 +78,12 @@ TEST(Bf16Gemm, LinearWithFrozenBf16WeightOnFp32Activations) {
   const auto g = at::randn(y.sizes());
   const auto dx = torch::autograd::grad({y}, {x}, {g})[0];
   EXPECT_TRUE(test::all_close("dx", dx, rounded(g).reshape({-1, 40}).mm(w32).view(x.sizes()), 1e-5));
-}
+}); }
 
 // q, k, v with bf16 weights and fp32 LoRA as one product: equal to the separate bf16 Linears.
 TEST(Bf16Gemm, SharedInputLinearsEqualTheSeparateBf16Linears) {
-  if (!bf16_gemm_loaded() || !onednn_sgemm_loaded()) GTEST_SKIP() << "needs oneDNN's fp32 and bf16 GEMMs";
+  if (!onednn_sgemm_loaded()) GTEST_SKIP() << "needs oneDNN's fp32 GEMM (the fused path)";
+  on_each_bf16_path([] {
   at::manual_seed(23);
   std::vector<Linear> owners;
   std::vector<LinearImpl*> linears;
@@ -103,6 +114,7 @@ TEST(Bf16Gemm, SharedInputLinearsEqualTheSeparateBf16Linears) {
   const auto dx = torch::autograd::grad({loss_fused}, {x})[0];
   const auto dx_ref = torch::autograd::grad({loss_separate}, {x})[0];
   EXPECT_TRUE(test::all_close("dx", dx, dx_ref, 1e-5));
+  });
 }
 
 }  // namespace
