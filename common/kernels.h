@@ -18,7 +18,7 @@ enum class Kernel {
   grouped_attention,   // model/attention.cpp: shared-prefix groups' attention as one Function
   causal_blocks,       // model/attention.cpp: causal self-attention skipping masked key blocks
   vision_attention,    // model/attention.cpp: the CLIP tower's attention on raw GEMMs (the causal kernel, one block)
-  softmax,             // model/attention.cpp: the attention kernels' mask and softmax, one AVX-512 pass per row
+  softmax,             // model/attention.cpp: the attention kernels' mask and softmax, one AVX-512 or AVX2 pass per row
   silu_mul,            // model/silu_mul.h: the MLP's silu(gate)·up as one Function, one pass each way
   shared_input_linears,  // model/shared_input_linears.h: q,k,v and gate,up (and their LoRA) as one product
   small_gemm_threads,  // common/blas_threads.h: small GEMMs one thread each, side by side (both engines)

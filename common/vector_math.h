@@ -1,30 +1,37 @@
 // Element-wise row kernels on float arrays for the fused softmax and SiLU·up: AVX-512 when this
-// CPU has it (checked once at run time; the rest of the build targets plain x86-64), else plain
-// loops with std::exp. No LibTorch here: callers split the rows over threads.
+// CPU has it, else AVX2 + FMA (e.g. AMD EPYC Zen 2), else plain loops with std::exp — checked once
+// at run time; the rest of the build targets plain x86-64. No LibTorch here: callers split the
+// rows over threads.
 //
-// The AVX-512 exp is Cephes' expf (x = n·ln2 + r with |r| <= ln2/2, e^r by a degree-5 polynomial,
-// 2^n by scalef), within 2 ulp of the correctly rounded value for normal results; inputs below
-// -104 give 0 (so the masked scores' exp, of the dtype's lowest, is exactly 0), +inf and NaN
-// propagate. Results agree with ATen's (Sleef) to float rounding, not bit for bit.
+// The vector exp is Cephes' expf (x = n·ln2 + r with |r| <= ln2/2, e^r by a degree-5 polynomial,
+// then ·2^n: scalef on AVX-512, two exponent-field multiplies on AVX2 so that results below
+// FLT_MIN round once, as scalef's do), within 2 ulp of the correctly rounded value for normal
+// results; inputs below -104 give 0 (so the masked scores' exp, of the dtype's lowest, is exactly
+// 0), +inf and NaN propagate. Results agree with ATen's (Sleef) to float rounding, not bit for bit.
 #pragma once
 
 #include <cstdint>
 
 namespace motif::vec {
 
-// True when the AVX-512 path runs (the CPU has it and ScalarOnly is not in force).
-bool avx512();
+// The instruction sets the kernels have a path for, in order.
+enum class Isa { plain, avx2, avx512 };
+const char* isa_name(Isa isa);
+// The best this CPU runs.
+Isa cpu_isa();
+// The path that runs: cpu_isa(), capped by a ScopedIsaCap in force.
+Isa isa();
 
-// Forces the plain-loop path for a scope (tests compare both paths).
-class ScalarOnly {
+// Caps the path for a scope at `most` (tests run every path the CPU has).
+class ScopedIsaCap {
  public:
-  ScalarOnly();
-  ~ScalarOnly();
-  ScalarOnly(const ScalarOnly&) = delete;
-  ScalarOnly& operator=(const ScalarOnly&) = delete;
+  explicit ScopedIsaCap(Isa most);
+  ~ScopedIsaCap();
+  ScopedIsaCap(const ScopedIsaCap&) = delete;
+  ScopedIsaCap& operator=(const ScopedIsaCap&) = delete;
 
  private:
-  bool previous_;
+  int previous_;
 };
 
 // y[i] = exp(x[i]), n floats (x == y allowed).

@@ -13,6 +13,7 @@
 #include "common/log.h"
 #include "common/kernels.h"
 #include "common/runtime.h"
+#include "common/vector_math.h"
 #include "data/image_preprocess.h"
 #include "data/pair_stream.h"
 #include "data/pixel_values.h"
@@ -451,8 +452,9 @@ std::string bench_report(const BenchResult& r) {
       : r.layout == "shared-prefix"
           ? fmt::format("shared-prefix ({} image(s) x {} prompts)", r.images_per_step, r.prompts_per_step / std::max<int64_t>(1, r.images_per_step))
           : fmt::format("unshared groups ({} prompts as full sequences, {} images)", r.prompts_per_step, r.images_per_step);
-  line(fmt::format("motif bench: mode {} | {} | {}{} | {} threads (ATen ops {}) | {} steps | vision: {}", r.mode, layout,
-                   r.precision, kernels_note(r.kernels, " | "), r.threads, r.aten_threads, r.steps, r.cached_features ? "cached features (tower skipped)" : "tower on pixels"));
+  line(fmt::format("motif bench: mode {} | {} | {}{} | {} threads (ATen ops {}) | vector kernels {} | {} steps | vision: {}",
+                   r.mode, layout, r.precision, kernels_note(r.kernels, " | "), r.threads, r.aten_threads,
+                   vec::isa_name(vec::isa()), r.steps, r.cached_features ? "cached features (tower skipped)" : "tower on pixels"));
   const std::string fp32_engines =
       r.gemm_fp32_onednn_gflops > 0
           ? fmt::format(" (oneDNN {:.1f}, at::mm/BLAS {:.1f})", r.gemm_fp32_onednn_gflops, r.gemm_fp32_blas_gflops)

@@ -1,4 +1,4 @@
-// common/vector_math (AVX-512 and plain loops) against double-precision and ATen references, the
+// common/vector_math (AVX-512, AVX2 and plain loops, each where the CPU has it) against double-precision and ATen references, the
 // MLP's fused silu(gate)·up, and that at::parallel_for in our own code really uses ATen's threads
 // (it is a header template over `#pragma omp parallel`: without -fopenmp it runs serially).
 #include <gmock/gmock.h>
@@ -22,13 +22,15 @@
 namespace motif::model {
 namespace {
 
-// Runs f once on the AVX-512 path (when the CPU has it) and once on the plain loops.
+// Runs f once on every path this CPU has: AVX-512, AVX2, the plain loops.
 template <typename F>
-void on_both_paths(F&& f) {
-  f(vec::avx512() ? "avx512" : "plain");
-  vec::ScalarOnly plain;
-  EXPECT_FALSE(vec::avx512());
-  f("plain");
+void on_every_path(F&& f) {
+  for (const auto isa : {vec::Isa::avx512, vec::Isa::avx2, vec::Isa::plain}) {
+    if (static_cast<int>(isa) > static_cast<int>(vec::cpu_isa())) continue;
+    vec::ScopedIsaCap cap(isa);
+    ASSERT_EQ(vec::isa(), isa);
+    f(vec::isa_name(isa));
+  }
 }
 
 TEST(ParallelFor, SplitsOverAtenThreadsInOurCode) {
@@ -48,7 +50,7 @@ TEST(VectorMath, ExpWithinTwoUlpAndSpecialValues) {
   std::vector<float> x;
   for (float v = -87.0f; v < 88.0f; v += 0.0137f) x.push_back(v);
   for (const float v : {0.0f, -0.0f, 1e-8f, -1e-8f, 0.5f, -0.34657359f, 0.34657359f}) x.push_back(v);
-  on_both_paths([&](const char* path) {
+  on_every_path([&](const char* path) {
     std::vector<float> y(x.size());
     vec::exp(x.data(), y.data(), static_cast<int64_t>(x.size()));
     double worst = 0.0;
@@ -72,10 +74,10 @@ TEST(VectorMath, ExpWithinTwoUlpAndSpecialValues) {
   });
 }
 
-// Rows of every length around the 16-lane blocks, with and without the two biases.
+// Rows of every length around the 8- and 16-lane blocks, with and without the two biases.
 TEST(VectorMath, SoftmaxRowEqualsAtenSoftmaxOfTheBiasedRow) {
   at::manual_seed(11);
-  on_both_paths([&](const char* path) {
+  on_every_path([&](const char* path) {
     for (const int64_t n : {1, 7, 15, 16, 17, 33, 725}) {
       for (const int64_t split : {int64_t{0}, n / 3, n}) {
         const auto x = at::randn({n}) * 4.0;
@@ -101,7 +103,7 @@ TEST(VectorMath, SoftmaxRowEqualsAtenSoftmaxOfTheBiasedRow) {
 
 TEST(VectorMath, SoftmaxBackwardRowEqualsAtenSoftmaxBackward) {
   at::manual_seed(13);
-  on_both_paths([&](const char* path) {
+  on_every_path([&](const char* path) {
     for (const int64_t n : {1, 15, 16, 17, 725}) {
       const auto p = at::softmax(at::randn({3, n}) * 3.0, -1);
       const auto dp = at::randn({3, n});
@@ -122,7 +124,7 @@ TEST(SiluMul, EqualsSiluTimesUpForwardAndBackward) {
   auto ref_in = gate_up.detach().clone().requires_grad_(true);
   const auto ref = at::silu(ref_in.narrow(1, 0, width)) * ref_in.narrow(1, width, width);
   const auto ref_grad = torch::autograd::grad({ref}, {ref_in}, {upstream})[0];
-  on_both_paths([&](const char* path) {
+  on_every_path([&](const char* path) {
     const auto parts = gate_up.split(width, 1);
     const auto h = silu_mul(parts[0], parts[1]);
     ASSERT_NE(h.grad_fn(), nullptr);
