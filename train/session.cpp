@@ -13,6 +13,7 @@
 #include "model/safetensors.h"
 
 #include <filesystem>
+#include <mutex>
 #include <set>
 
 namespace motif::train {
@@ -101,10 +102,11 @@ void select_trainable(Session& s) {
       const auto dtype = linear_weights.count(p.unsafeGetTensorImpl()) > 0 ? at::kBFloat16 : at::kFloat;
       if (p.scalar_type() != dtype) p.set_data(p.to(dtype));
     }
-    if (!native_bf16_gemm()) {
+    static std::once_flag told;  // once per process (a bench opens several sessions)
+    if (!native_bf16_gemm()) std::call_once(told, [] {
       log_info("train.bf16: this CPU has no bf16 GEMM in oneDNN (it needs AVX-512); the bf16 weights are widened "
                "to fp32 for each product: half the weight memory, fp32's speed, bf16's numbers");
-    }
+    });
   }
 }
 
