@@ -74,6 +74,21 @@ TEST(VectorMath, ExpWithinTwoUlpAndSpecialValues) {
   });
 }
 
+// Results below FLT_MIN (x in about (-104, -87.3)): 2^n is not a normal float there, so the AVX2
+// path scales in two factors and the AVX-512 one by scalef; either way the result rounds once to
+// the subnormal grid, within one subnormal step (2^-149) of the exact value.
+TEST(VectorMath, ExpRoundsOnceIntoTheSubnormals) {
+  std::vector<float> x;
+  for (float v = -103.9f; v < -87.4f; v += 0.0173f) x.push_back(v);
+  on_every_path([&](const char* path) {
+    std::vector<float> y(x.size());
+    vec::exp(x.data(), y.data(), static_cast<int64_t>(x.size()));
+    double worst = 0.0;
+    for (size_t i = 0; i < x.size(); ++i) worst = std::max(worst, std::fabs(y[i] - std::exp(static_cast<double>(x[i]))));
+    EXPECT_LE(worst, std::ldexp(1.0, -149)) << path;
+  });
+}
+
 // Rows of every length around the 8- and 16-lane blocks, with and without the two biases.
 TEST(VectorMath, SoftmaxRowEqualsAtenSoftmaxOfTheBiasedRow) {
   at::manual_seed(11);
