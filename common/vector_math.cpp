@@ -38,6 +38,16 @@ void softmax_backward_row_scalar(const float* p, float* dp, int64_t n) {
   for (int64_t i = 0; i < n; ++i) dp[i] = p[i] * (dp[i] - total);
 }
 
+// Cephes expf's constants, shared by the vector paths: x = n·ln2 + r with n = round(x·log2 e),
+// ln2 in two parts (the first exact in a few bits, so n·ln2_hi is exact), e^r ≈ 1 + r + r²·P(r).
+namespace cephes {
+constexpr float log2e = 1.44269504088896341f;
+constexpr float ln2_hi = 0.693359375f, ln2_lo = -2.12194440e-4f;
+constexpr float poly[6] = {1.9875691500e-4f, 1.3981999507e-3f, 8.3334519073e-3f,
+                           4.1665795894e-2f, 1.6666665459e-1f, 5.0000001201e-1f};  // P's, highest first
+constexpr float lowest_input = -104.0f;  // e^x below it rounds to 0 (2^-150 and less)
+}  // namespace cephes
+
 // ---- AVX-512 ----
 
 #define MOTIF_AVX512 __attribute__((target("avx512f")))
@@ -49,17 +59,13 @@ MOTIF_AVX512 inline __mmask16 lanes(int64_t count) {
 
 // Cephes expf on 16 lanes.
 MOTIF_AVX512 inline __m512 exp16(__m512 x) {
-  x = _mm512_max_ps(_mm512_set1_ps(-104.0f), x);  // second operand returned for NaN: NaN propagates
-  const __m512 n = _mm512_roundscale_ps(_mm512_mul_ps(x, _mm512_set1_ps(1.44269504088896341f)),
+  x = _mm512_max_ps(_mm512_set1_ps(cephes::lowest_input), x);  // second operand returned for NaN: NaN propagates
+  const __m512 n = _mm512_roundscale_ps(_mm512_mul_ps(x, _mm512_set1_ps(cephes::log2e)),
                                         _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-  __m512 r = _mm512_fnmadd_ps(n, _mm512_set1_ps(0.693359375f), x);  // x - n·ln2, ln2 in two parts
-  r = _mm512_fnmadd_ps(n, _mm512_set1_ps(-2.12194440e-4f), r);
-  __m512 p = _mm512_set1_ps(1.9875691500e-4f);
-  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(1.3981999507e-3f));
-  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(8.3334519073e-3f));
-  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(4.1665795894e-2f));
-  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(1.6666665459e-1f));
-  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(5.0000001201e-1f));
+  __m512 r = _mm512_fnmadd_ps(n, _mm512_set1_ps(cephes::ln2_hi), x);  // x - n·ln2, ln2 in two parts
+  r = _mm512_fnmadd_ps(n, _mm512_set1_ps(cephes::ln2_lo), r);
+  __m512 p = _mm512_set1_ps(cephes::poly[0]);
+  for (int i = 1; i < 6; ++i) p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(cephes::poly[i]));
   p = _mm512_fmadd_ps(p, _mm512_mul_ps(r, r), _mm512_add_ps(r, _mm512_set1_ps(1.0f)));  // p·r² + r + 1
   return _mm512_scalef_ps(p, n);
 }
@@ -178,18 +184,14 @@ MOTIF_AVX2 inline __m256 pow2(__m256i e) {
 // Cephes expf on 8 lanes: the AVX-512 exp16's steps, with p·2^n as (p·2^⌊n/2⌋)·2^(n−⌊n/2⌋) — both
 // factors normal for n in [-150, 128], and the first product exact, so the result rounds once.
 MOTIF_AVX2 inline __m256 exp8(__m256 x) {
-  x = _mm256_max_ps(_mm256_set1_ps(-104.0f), x);  // second operand returned for NaN: NaN propagates
+  x = _mm256_max_ps(_mm256_set1_ps(cephes::lowest_input), x);  // second operand returned for NaN: NaN propagates
   x = _mm256_min_ps(_mm256_set1_ps(89.0f), x);    // e^89 overflows: n stays <= 128
-  const __m256 n = _mm256_round_ps(_mm256_mul_ps(x, _mm256_set1_ps(1.44269504088896341f)),
+  const __m256 n = _mm256_round_ps(_mm256_mul_ps(x, _mm256_set1_ps(cephes::log2e)),
                                    _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-  __m256 r = _mm256_fnmadd_ps(n, _mm256_set1_ps(0.693359375f), x);  // x - n·ln2, ln2 in two parts
-  r = _mm256_fnmadd_ps(n, _mm256_set1_ps(-2.12194440e-4f), r);
-  __m256 p = _mm256_set1_ps(1.9875691500e-4f);
-  p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(1.3981999507e-3f));
-  p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(8.3334519073e-3f));
-  p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(4.1665795894e-2f));
-  p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(1.6666665459e-1f));
-  p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(5.0000001201e-1f));
+  __m256 r = _mm256_fnmadd_ps(n, _mm256_set1_ps(cephes::ln2_hi), x);  // x - n·ln2, ln2 in two parts
+  r = _mm256_fnmadd_ps(n, _mm256_set1_ps(cephes::ln2_lo), r);
+  __m256 p = _mm256_set1_ps(cephes::poly[0]);
+  for (int i = 1; i < 6; ++i) p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(cephes::poly[i]));
   p = _mm256_fmadd_ps(p, _mm256_mul_ps(r, r), _mm256_add_ps(r, _mm256_set1_ps(1.0f)));  // p·r² + r + 1
   const __m256i e = _mm256_cvtps_epi32(n), half = _mm256_srai_epi32(e, 1);
   return _mm256_mul_ps(_mm256_mul_ps(p, pow2(half)), pow2(_mm256_sub_epi32(e, half)));
