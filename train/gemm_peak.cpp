@@ -6,6 +6,7 @@
 #include <chrono>
 #include <functional>
 #include <optional>
+#include <vector>
 
 #include "common/blas_gemm.h"
 #include "common/blas_threads.h"
@@ -18,10 +19,11 @@ namespace {
 // Best GFLOP/s of product(c, a, b) on n x n matrices over a window per size.
 // a is in a_dtype, b in b_dtype, c in a_dtype.
 double best_rate(c10::ScalarType a_dtype, c10::ScalarType b_dtype, double seconds_per_size,
-                 const std::function<void(at::Tensor&, const at::Tensor&, const at::Tensor&)>& product) {
+                 const std::function<void(at::Tensor&, const at::Tensor&, const at::Tensor&)>& product,
+                 const std::vector<int64_t>& sizes = {1024, 2048}) {
   using Clock = std::chrono::steady_clock;
   double best = 0.0;
-  for (const int64_t n : {1024, 2048}) {
+  for (const int64_t n : sizes) {
     auto a = at::randn({n, n}).to(a_dtype), b = at::randn({n, n}).to(b_dtype);
     auto c = at::empty({n, n}, a.options());
     product(c, a, b);  // warm-up (packing buffers, thread pool, JIT)
@@ -46,8 +48,10 @@ GemmPeak measure_gemm_peak(c10::ScalarType dtype, double seconds_per_size) {
     // bf16 GEMMs run on oneDNN in ATen's pool: measure them with every thread, as a bf16 run has.
     std::optional<OpenMpThreads> all;
     if (dtype != at::kFloat) all.emplace(configured_threads());
-    peak.blas_gflops = best_rate(dtype, dtype, seconds_per_size,
-                                 [](at::Tensor& c, const at::Tensor& a, const at::Tensor& b) { at::mm_out(c, a, b); });
+    const bool fallback = dtype != at::kFloat && !native_bf16_gemm();
+    peak.blas_gflops = best_rate(
+        dtype, dtype, seconds_per_size, [](at::Tensor& c, const at::Tensor& a, const at::Tensor& b) { at::mm_out(c, a, b); },
+        fallback ? std::vector<int64_t>{1024} : std::vector<int64_t>{1024, 2048});
   }
   if (dtype == at::kFloat && onednn_sgemm()) {
     OpenMpThreads all(configured_threads());  // as fp32 runs on oneDNN have it (common/runtime.h)

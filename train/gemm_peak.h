@@ -14,7 +14,9 @@ struct GemmPeak {
                               // bf16: fp32 activations x bf16 weights (natively, or widened)
 };
 
-// fp32 or bf16 GEMM, the best over sizes 1024 and 2048.
+// fp32 or bf16 GEMM, the best over sizes 1024 and 2048. at::mm in bf16 where oneDNN has no bf16
+// GEMM (no AVX-512) runs at a few GFLOP/s — a fallback rate, not a peak: timed at 1024 only (a
+// 2048³ product would take ~5 s).
 GemmPeak measure_gemm_peak(c10::ScalarType dtype, double seconds_per_size = 0.6);
 
 }  // namespace motif::train
