@@ -356,10 +356,6 @@ std::vector<BenchResult> run_bench(const TrainConfig& config, const BenchOptions
   const double fp32 = fp32_peak.gflops;
   const auto bf16_peak = measure_gemm_peak(at::kBFloat16, b.peak_seconds);
   const double bf16 = bf16_peak.gflops;
-  if (config.train.bf16 && !native_bf16_gemm()) {
-    log_info("bench: this CPU has no bf16 GEMM in oneDNN (it needs AVX-512): the bf16 weights' products are "
-             "widened to fp32 (bf16 storage, fp32 speed)");
-  }
 
   std::optional<Bf16Deviation> deviation;
   if (config.train.bf16) {
