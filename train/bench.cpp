@@ -511,13 +511,20 @@ std::string bench_report(const std::vector<BenchResult>& results) {
   if (results.size() > 1) {
     const auto& first = results.front();
     out += fmt::format("Ratios (samples/s over {} {}, steps interleaved in this run):\n\n", first.mode, first.layout);
-    out += "| variant | samples/s | ratio | % of peak |\n| :--- | ---: | ---: | ---: |\n";
+    // ratio = FLOP ratio × (its share of the peak / the first's share): the FLOP ratio is what a
+    // variant reaches at the first's efficiency, and FLOP ratio / the first's share what it would
+    // reach at 100% of the peak — no kernel work goes past that.
+    out += "| variant | samples/s | ratio | % of peak | GFLOP/sample | FLOP ratio | ratio at 100% of peak |\n"
+           "| :--- | ---: | ---: | ---: | ---: | ---: | ---: |\n";
+    auto per_sample = [](const BenchResult& r) { return r.flops.total() / std::max<int64_t>(1, r.prompts_per_step); };
     for (const auto& r : results) {
-      out += fmt::format("| {} {}{} | {:.2f} | {:.2f}x | {:.1f}% |\n", r.mode, r.layout,
-                         kernels_note(r.kernels, " (", ")"), r.samples_per_s,
-                         r.samples_per_s / first.samples_per_s, 100 * r.peak_fraction);
+      const double flop_ratio = per_sample(first) / std::max(per_sample(r), 1.0);
+      out += fmt::format("| {} {}{} | {:.2f} | {:.2f}x | {:.1f}% | {:.3f} | {:.2f}x | {:.2f}x |\n", r.mode, r.layout,
+                         kernels_note(r.kernels, " (", ")"), r.samples_per_s, r.samples_per_s / first.samples_per_s,
+                         100 * r.peak_fraction, per_sample(r) / 1e9, flop_ratio,
+                         flop_ratio / std::max(first.peak_fraction, 1e-12));
     }
-    out += "\n";
+    out += "\nratio = FLOP ratio x (% of peak / the first variant's % of peak).\n\n";
   }
   out += fmt::format("samples_per_s: {:.3f}\n", results.front().samples_per_s);
   return out;

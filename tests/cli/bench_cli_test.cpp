@@ -3,8 +3,10 @@
 #include <gmock/gmock.h>
 #include <fmt/format.h>
 
+#include <array>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <sstream>
 
@@ -54,6 +56,24 @@ TEST(BenchCli, TrainAndScoreWithUnsharedBaselinesInOneRun) {
   ASSERT_EQ(backward.size(), 4u);
   EXPECT_GT(backward[0], 0.0);
   EXPECT_EQ(backward[2], 0.0);
+  // Each ratio row splits into FLOPs and efficiency: ratio = FLOP ratio × (% of peak / the
+  // first's), and the ceiling at 100% of the peak is FLOP ratio / the first's share.
+  const std::regex row(R"(\| (\w+ [\w -]+) \| ([0-9.]+) \| ([0-9.]+)x \| ([0-9.]+)% \| ([0-9.]+) \| ([0-9.]+)x \| ([0-9.]+)x \|)");
+  std::map<std::string, std::array<double, 6>> rows;
+  for (auto it = std::sregex_iterator(r.out.begin(), r.out.end(), row); it != std::sregex_iterator(); ++it) {
+    rows[(*it)[1]] = {std::stod((*it)[2]), std::stod((*it)[3]), std::stod((*it)[4]),
+                      std::stod((*it)[5]), std::stod((*it)[6]), std::stod((*it)[7])};
+  }
+  ASSERT_EQ(rows.size(), 4u) << r.out;
+  const auto& train = rows.at("train shared-prefix");
+  const auto& score = rows.at("score shared-prefix");
+  EXPECT_DOUBLE_EQ(train[4], 1.0);
+  EXPECT_GT(score[4], 1.5) << "scoring skips the backward: fewer FLOPs per sample";
+  EXPECT_LT(score[3], train[3]);
+  // Within the printed rounding (2 decimals for ratios, 1 for percentages).
+  const double rounding = 0.005 / score[1] + 0.005 / score[4] + 0.05 / score[2] + 0.05 / train[2];
+  EXPECT_NEAR(score[1], score[4] * score[2] / train[2], rounding * score[1]);
+  EXPECT_NEAR(score[5], score[4] / (train[2] / 100), (rounding + 0.005 / score[5]) * score[5]);
   // The last line is the first variant's samples/s, for scripts.
   ASSERT_TRUE(std::regex_search(r.out, m, std::regex(R"(samples_per_s: ([0-9.]+)\n$)"))) << r.out;
   EXPECT_GT(std::stod(m[1]), 0.0);
