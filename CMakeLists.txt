@@ -12,6 +12,7 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 
 option(MOTIF_PCH "Precompile <torch/torch.h> once and share it" ON)
+option(MOTIF_TEST_O0 "Compile the tests' own code at -O0 (the libraries they test keep -O2)" ON)
 option(MOTIF_WERROR "Treat warnings in our code as errors" OFF)
 
 find_program(CCACHE ccache)

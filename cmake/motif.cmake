@@ -35,12 +35,34 @@ function(motif_library name)
   endif()
 endfunction()
 
+# Test code — not the code it tests — compiles at -O0 with MOTIF_TEST_O0: it only drives the
+# libraries, which keep -O2, and -O0 halves its compile time (every CI run builds all of it from
+# scratch). GCC refuses a PCH built at another optimisation level, so test code shares a second,
+# -O0 <torch/torch.h> PCH owned by the first test target.
+set(MOTIF_TEST_PCH_OWNER "" CACHE INTERNAL "")
+function(motif_test_code target)
+  if(NOT MOTIF_TEST_O0)
+    motif_use_pch(${target})
+    return()
+  endif()
+  target_compile_options(${target} PRIVATE -O0)
+  if(NOT MOTIF_PCH)
+    return()
+  endif()
+  if(MOTIF_TEST_PCH_OWNER STREQUAL "")
+    target_precompile_headers(${target} PRIVATE <torch/torch.h>)
+    set(MOTIF_TEST_PCH_OWNER ${target} CACHE INTERNAL "")
+  else()
+    target_precompile_headers(${target} REUSE_FROM ${MOTIF_TEST_PCH_OWNER})
+  endif()
+endfunction()
+
 # motif_test(NAME SRCS ... DEPS ...): one gtest binary per library, discovered into ctest.
 function(motif_test name)
   cmake_parse_arguments(ARG "" "" "SRCS;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SRCS})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} motif_test_support GTest::gmock GTest::gtest_main motif_warnings
                                         OpenMP::OpenMP_CXX)
-  motif_use_pch(${name})
+  motif_test_code(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
 endfunction()

@@ -1,11 +1,16 @@
 include(GoogleTest)
+add_library(motif_test_pch OBJECT support/test_pch.cpp)
+# The same flags as every test target (motif_warnings: -Wpedantic changes a predefined macro).
+target_link_libraries(motif_test_pch PRIVATE motif_common GTest::gtest GTest::gmock ${TORCH_LIBRARIES} motif_warnings)
+motif_test_code(motif_test_pch)
 add_library(motif_test_support STATIC support/test_support.cpp)
 target_include_directories(motif_test_support PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(motif_test_support PUBLIC motif_common GTest::gtest GTest::gmock ${TORCH_LIBRARIES})
+target_link_libraries(motif_test_support PUBLIC motif_common GTest::gtest GTest::gmock ${TORCH_LIBRARIES} PRIVATE motif_warnings)
 target_compile_definitions(motif_test_support PRIVATE
   MOTIF_FIXTURES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
   MOTIF_BINARY_PATH="$<TARGET_FILE:motif>")
 add_dependencies(motif_test_support motif)
+motif_test_code(motif_test_support)
 
 motif_test(model_tests
   SRCS model/safetensors_test.cpp model/llava_parity_test.cpp model/weight_loader_test.cpp

@@ -288,7 +288,7 @@ TEST_P(GemmRows, EveryTransposeOnStridedBlocksMatchesMm) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Engine, GemmRows, ::testing::Values(true, false),
-                         [](const auto& info) { return info.param ? "OneDnn" : "Blas"; });
+                         [](const auto& engine) { return engine.param ? "OneDnn" : "Blas"; });
 
 // The bench's GEMM table: every gemm_rows call while recording lands in its shape's row, nothing
 // when not recording, and clear() empties it.
@@ -422,7 +422,7 @@ TEST_P(CausalBlocks, EqualEagerAttentionForwardAndBackward) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Padding, CausalBlocks, ::testing::Values(false, true),
-                         [](const auto& info) { return info.param ? "Left" : "Right"; });
+                         [](const auto& p) { return p.param ? "Left" : "Right"; });
 
 // CLIP's bidirectional attention (no mask) on the block kernel: equal to eager attention forward
 // and backward, grouped-query heads too; the reference kernel set takes eager attention itself.
