@@ -11,16 +11,22 @@ endif()
 # One static library per folder. The first library created with PCH owns <torch/torch.h>'s
 # precompiled header; every later one reuses it (same flags, so one ~560 MB .gch for the build).
 set(MOTIF_PCH_OWNER "" CACHE INTERNAL "")
-function(motif_use_pch target)
+# motif_share_pch(TARGET OWNER_VAR): the first target recorded in OWNER_VAR precompiles
+# <torch/torch.h>; every later one reuses that PCH (which needs the same compile flags).
+function(motif_share_pch target owner_var)
   if(NOT MOTIF_PCH)
     return()
   endif()
-  if(MOTIF_PCH_OWNER STREQUAL "")
+  if("${${owner_var}}" STREQUAL "")
     target_precompile_headers(${target} PRIVATE <torch/torch.h>)
-    set(MOTIF_PCH_OWNER ${target} CACHE INTERNAL "")
+    set(${owner_var} ${target} CACHE INTERNAL "")
   else()
-    target_precompile_headers(${target} REUSE_FROM ${MOTIF_PCH_OWNER})
+    target_precompile_headers(${target} REUSE_FROM ${${owner_var}})
   endif()
+endfunction()
+
+function(motif_use_pch target)
+  motif_share_pch(${target} MOTIF_PCH_OWNER)
 endfunction()
 
 function(motif_library name)
@@ -46,15 +52,7 @@ function(motif_test_code target)
     return()
   endif()
   target_compile_options(${target} PRIVATE -O0)
-  if(NOT MOTIF_PCH)
-    return()
-  endif()
-  if(MOTIF_TEST_PCH_OWNER STREQUAL "")
-    target_precompile_headers(${target} PRIVATE <torch/torch.h>)
-    set(MOTIF_TEST_PCH_OWNER ${target} CACHE INTERNAL "")
-  else()
-    target_precompile_headers(${target} REUSE_FROM ${MOTIF_TEST_PCH_OWNER})
-  endif()
+  motif_share_pch(${target} MOTIF_TEST_PCH_OWNER)
 endfunction()
 
 # motif_test(NAME SRCS ... DEPS ...): one gtest binary per library, discovered into ctest.
