@@ -48,7 +48,7 @@ motif_test(lora_tests
 motif_test(train_tests
   SRCS train/schedule_test.cpp train/train_config_test.cpp train/trainer_test.cpp train/group_batch_test.cpp
        train/detector_test.cpp train/feature_cache_test.cpp train/demo_pipeline_test.cpp
-       train/step_flops_test.cpp
+       train/step_flops_test.cpp train/shipped_configs_test.cpp
   DEPS motif_train)
 
 motif_test(cli_tests

@@ -91,6 +91,7 @@ StepFlops count_step_flops(const model::LlavaConfig& config, const StepShape& s)
   }
   t.fwd += layer.fwd;
   t.bwd += layer.bwd;
+  if (s.backward && s.recompute_layers) t.bwd += layer.fwd;  // checkpointed layers run forward again
   // Answer-only head: lm_head on one row per prompt.
   Tally head;
   StepShape frozen = s;

@@ -7,7 +7,8 @@
 //
 // Backward, per product y = x·Wᵀ: dX when anything upstream trains (always, with a trainable
 // projector), dW only for trainable W; LoRA gets dA, dB and its dX; attention products get both
-// operand gradients. The frozen tower has no backward.
+// operand gradients. The frozen tower has no backward. With gradient checkpointing the backward
+// also counts the decoder layers' recomputed forward.
 #pragma once
 
 #include <cstdint>
@@ -29,6 +30,8 @@ struct StepShape {
   bool language_model_trainable = false;
   int64_t causal_blocks = 1;     // causal self-attention (the prefix; plain prompts) in this many
                                  // row blocks, each scored against the keys up to its last row
+  bool recompute_layers = false;  // gradient checkpointing: backward runs every decoder layer's
+                                  // forward again (model/gradient_checkpoint.h)
 };
 
 // Query-key pairs scored by causal self-attention over t positions in `blocks` row blocks

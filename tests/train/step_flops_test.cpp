@@ -111,5 +111,25 @@ TEST(StepFlops, TrainingBackwardWithFrozenBaseIsInputGradientsPlusLora) {
   EXPECT_GT(lora.backward - frozen.backward, 2 * (lora.forward - frozen.forward) - 1e-6);
 }
 
+// Gradient checkpointing: the backward adds exactly the decoder layers' forward (not the
+// projector's, not the head's); the forward count is unchanged.
+TEST(StepFlops, CheckpointedLayersCountTheirRecomputedForward) {
+  const auto c = tiny();
+  StepShape s = plain_pair(true);
+  s.lora_rank = 4;
+  const auto plain = count_step_flops(c, s);
+  s.recompute_layers = true;
+  const auto checkpointed = count_step_flops(c, s);
+  StepShape no_lora = plain_pair(false);
+  const double d = static_cast<double>(c.text.hidden_size), dv = static_cast<double>(c.vision.hidden_size);
+  const double projector = 2 * 2 * static_cast<double>(c.image_tokens()) * (dv * d + d * d);
+  const double head = 2 * 2 * d * static_cast<double>(c.text.vocab_size);
+  EXPECT_EQ(checkpointed.forward, plain.forward);
+  EXPECT_DOUBLE_EQ(checkpointed.backward - plain.backward, plain.forward - projector - head);
+  // Scoring never recomputes.
+  no_lora.recompute_layers = true;
+  EXPECT_EQ(count_step_flops(c, no_lora).backward, 0.0);
+}
+
 }  // namespace
 }  // namespace motif::train
