@@ -306,8 +306,12 @@ Bf16Deviation measure_bf16_deviation(const TrainConfig& config, const BenchOptio
   TrainConfig fp32 = config;
   fp32.train.bf16 = false;
   VariantRunner bf16_run(config, opt, "train", opt.share), fp32_run(fp32, opt, "train", opt.share);
+  // LoRA dropout draws its masks from the global generator: the same seed before each step gives
+  // both runs the same masks, so the difference is the precision's alone.
   StepProbe a, b;
+  at::manual_seed(config.train.seed);
   bf16_run.step(&a);
+  at::manual_seed(config.train.seed);
   fp32_run.step(&b);
   Bf16Deviation d;
   d.max_logit_diff = (a.logits - b.logits).abs().max().item<double>();

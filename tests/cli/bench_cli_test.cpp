@@ -155,8 +155,10 @@ TEST(BenchCli, CachedFeaturesSkipTheTower) {
 }
 
 // train.bf16 reports its deviation from fp32 on the same weights and inputs: small, not zero.
+// With LoRA dropout (the MotIF recipe's 0.05) both runs draw the same masks: otherwise the
+// gradients differ by the masks, not the precision (12.8% instead of 0.8% at medium-336).
 TEST(BenchCli, Bf16ReportsItsDeviationFromFp32) {
-  const auto r = bench("--mode score --steps 1 --set bench.warmup=0 --set train.bf16=true");
+  const auto r = bench("--mode score --steps 1 --set bench.warmup=0 --set train.bf16=true --set lora.dropout=0.05");
   ASSERT_EQ(r.code, 0) << r.err;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(r.out, m, std::regex(R"(bf16 against fp32 .*max \|Δ answer logit\| ([0-9.e-]+) .*)"
@@ -166,7 +168,7 @@ TEST(BenchCli, Bf16ReportsItsDeviationFromFp32) {
   EXPECT_GT(logit, 0.0);
   EXPECT_LT(logit, 0.5);
   EXPECT_GT(grad, 0.0);
-  EXPECT_LT(grad, 0.1);
+  EXPECT_LT(grad, 0.05);  // 0.9% measured; 11.6% with unmatched dropout masks
 }
 
 TEST(BenchCli, UnknownModeIsAClearError) {
