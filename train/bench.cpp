@@ -302,9 +302,13 @@ class VariantRunner {
 };
 
 // bf16 (frozen weights) against fp32 on the same weights and the same first-step inputs.
-Bf16Deviation measure_bf16_deviation(const TrainConfig& config, const BenchOptions& opt) {
+// On synthetic inputs: a feature cache in --shards belongs to one of the two towers (train.bf16
+// casts the tower's weights), and the other run would refuse it as stale.
+Bf16Deviation measure_bf16_deviation(const TrainConfig& config, const BenchOptions& options) {
   TrainConfig fp32 = config;
   fp32.train.bf16 = false;
+  BenchOptions opt = options;
+  opt.shards.clear();
   VariantRunner bf16_run(config, opt, "train", opt.share), fp32_run(fp32, opt, "train", opt.share);
   // LoRA dropout draws its masks from the global generator: the same seed before each step gives
   // both runs the same masks, so the difference is the precision's alone.

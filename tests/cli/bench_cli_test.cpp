@@ -134,24 +134,44 @@ TEST(BenchCli, WithoutKernelRunsThatKernelOnItsReference) {
   EXPECT_THAT(bad.err, HasSubstr("unknown kernel 'fused_everything' (known: rms_norm, rope, lora_add"));
 }
 
-TEST(BenchCli, CachedFeaturesSkipTheTower) {
-  const auto dir = test::temp_dir("bench_cli_cache");
+// Shards of 4 synthetic demos at the medium bench's 112 px, in DIR/shards.
+std::string medium_shards(const std::string& dir) {
   const auto m = test::motif_binary();
-  ASSERT_EQ(test::run_command(fmt::format("{} synth --out {}/data --human 2 --robot 2 --seed 4 --frames 8 --frame-size 64 "
+  EXPECT_EQ(test::run_command(fmt::format("{} synth --out {}/data --human 2 --robot 2 --seed 4 --frames 8 --frame-size 64 "
                                           "> /dev/null 2>&1", m, dir)), 0);
-  ASSERT_EQ(test::run_command(fmt::format("{} build-shards --manifest {}/data/manifest.json --root {}/data --out "
+  EXPECT_EQ(test::run_command(fmt::format("{} build-shards --manifest {}/data/manifest.json --root {}/data --out "
                                           "{}/shards --representation traj --negatives 3 --image-size 112 > /dev/null 2>&1",
                                           m, dir, dir, dir)), 0);
-  const auto pixels = bench(fmt::format("--mode score --steps 1 --set bench.warmup=0 --shards {}/shards", dir));
+  return dir + "/shards";
+}
+
+int cache_features(const std::string& shards, const std::string& extra = "") {
+  return test::run_command(fmt::format("cd {} && {} cache-features --shards {} --config {} {} > /dev/null 2>&1",
+                                       test::repo_root(), test::motif_binary(), shards, medium_config(), extra));
+}
+
+TEST(BenchCli, CachedFeaturesSkipTheTower) {
+  const auto shards = medium_shards(test::temp_dir("bench_cli_cache"));
+  const auto pixels = bench(fmt::format("--mode score --steps 1 --set bench.warmup=0 --shards {}", shards));
   ASSERT_EQ(pixels.code, 0) << pixels.err;
   EXPECT_THAT(pixels.out, HasSubstr("vision: tower on pixels"));
-  ASSERT_EQ(test::run_command(fmt::format("cd {} && {} cache-features --shards {}/shards --config {} > /dev/null 2>&1",
-                                          test::repo_root(), m, dir, medium_config())), 0);
-  const auto cached = bench(fmt::format("--mode score --steps 1 --set bench.warmup=0 --shards {}/shards", dir));
+  ASSERT_EQ(cache_features(shards), 0);
+  const auto cached = bench(fmt::format("--mode score --steps 1 --set bench.warmup=0 --shards {}", shards));
   ASSERT_EQ(cached.code, 0) << cached.err;
   EXPECT_THAT(cached.out, HasSubstr("vision: cached features (tower skipped)"));
   EXPECT_THAT(cached.out, HasSubstr("| GFLOP per step (vision / forward / backward) | 0.00 / "));
   EXPECT_THAT(cached.out, HasSubstr("| vision tower | 0.0000 |"));
+}
+
+// A train.bf16 cache (the bf16-cast tower's hash): the steps use it, and the bf16-against-fp32
+// deviation runs on synthetic inputs (the fp32 tower would refuse that cache as stale).
+TEST(BenchCli, Bf16CachedFeaturesAndItsDeviation) {
+  const auto shards = medium_shards(test::temp_dir("bench_cli_cache_bf16"));
+  ASSERT_EQ(cache_features(shards, "--set train.bf16=true"), 0);
+  const auto r = bench(fmt::format("--mode score --steps 1 --set bench.warmup=0 --set train.bf16=true --shards {}", shards));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("vision: cached features (tower skipped)"));
+  EXPECT_THAT(r.out, HasSubstr("bf16 against fp32"));
 }
 
 // train.bf16 reports its deviation from fp32 on the same weights and inputs: small, not zero.
