@@ -67,9 +67,9 @@ struct BenchResult {
   double samples_per_s = 0, tokens_per_s = 0, achieved_gflops = 0;
   double peak_fraction = 0;  // achieved / peak_between_steps
   int64_t peak_rss_mb = 0;
-  bool cached_features = false;
+  bool cached_features = false;      // --shards carried this model's cached tower features
   bool checkpointed_layers = false;  // train.gradient_checkpointing in a training variant
-  std::optional<Bf16Deviation> bf16_deviation;  // with train.bf16  // --shards carried this model's cached tower features
+  std::optional<Bf16Deviation> bf16_deviation;  // with train.bf16
   std::string op_table;  // with BenchOptions.profile: top operators by self time (markdown)
   std::string gemm_table;  // with BenchOptions.profile: the raw GEMMs by shape (markdown)
 };
