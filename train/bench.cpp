@@ -221,7 +221,7 @@ class VariantRunner {
     // activations are fp32 under train.bf16 too.
     const bool blocks = kernels.fused(Kernel::causal_blocks);
     sh.causal_blocks = blocks ? model::causal_blocks(sh.shared_prefix ? sh.prefix : sequence) : 1;
-    sh.recompute_layers = r.checkpointed_layers = train_ && config.train.gradient_checkpointing;
+    sh.recompute_layers = train_ && config.train.gradient_checkpointing;
     r.flops = count_step_flops(mc, sh);
     r.cached_features = maker_->cached_features();
     if (r.cached_features) r.flops.vision = 0;  // the tower does not run
@@ -458,7 +458,7 @@ std::string bench_report(const BenchResult& r) {
           ? fmt::format("shared-prefix ({} image(s) x {} prompts)", r.images_per_step, r.prompts_per_step / std::max<int64_t>(1, r.images_per_step))
           : fmt::format("unshared groups ({} prompts as full sequences, {} images)", r.prompts_per_step, r.images_per_step);
   line(fmt::format("motif bench: mode {} | {} | {}{}{} | {} threads (ATen ops {}) | vector kernels {} | {} steps | vision: {}",
-                   r.mode, layout, r.precision, r.checkpointed_layers ? " | checkpointed layers (recompute counted)" : "",
+                   r.mode, layout, r.precision, r.shape.recompute_layers ? " | checkpointed layers (recompute counted)" : "",
                    kernels_note(r.kernels, " | "), r.threads, r.aten_threads,
                    vec::isa_name(vec::isa()), r.steps, r.cached_features ? "cached features (tower skipped)" : "tower on pixels"));
   const std::string fp32_engines =

@@ -68,7 +68,6 @@ struct BenchResult {
   double peak_fraction = 0;  // achieved / peak_between_steps
   int64_t peak_rss_mb = 0;
   bool cached_features = false;      // --shards carried this model's cached tower features
-  bool checkpointed_layers = false;  // train.gradient_checkpointing in a training variant
   std::optional<Bf16Deviation> bf16_deviation;  // with train.bf16
   std::string op_table;  // with BenchOptions.profile: top operators by self time (markdown)
   std::string gemm_table;  // with BenchOptions.profile: the raw GEMMs by shape (markdown)
