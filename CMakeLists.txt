@@ -38,12 +38,27 @@ pkg_check_modules(SPM REQUIRED IMPORTED_TARGET sentencepiece)
 include(cmake/motif.cmake)
 configure_file(cmake/build_paths.h.in ${CMAKE_BINARY_DIR}/generated/motif/build_paths.h @ONLY)
 
-add_subdirectory(common)
-add_subdirectory(model)
-add_subdirectory(lora)
-add_subdirectory(data)
-add_subdirectory(train)
-add_subdirectory(cli)
+# Installed layout (cmake --install build --prefix P): P/bin/motif, the SentencePiece shim in
+# P/lib/motif, the shipped configs (presets, recipes, the demo tokenizer) in P/share/motif/configs.
+set(MOTIF_INSTALL_LIBDIR lib/motif)
+set(MOTIF_INSTALL_DATADIR share/motif)
 
+# The rooms, lowest first: each uses only the ones above it in this list.
+add_subdirectory(common)     # torch-free infrastructure
+add_subdirectory(kernels)    # GEMM engines, threads, vector math, fused autograd Functions
+add_subdirectory(model)      # the architecture
+add_subdirectory(weights)    # weight I/O and checkpoints
+add_subdirectory(lora)       # PEFT-exact LoRA
+add_subdirectory(processor)  # tokenizer, prompt, image preprocessing
+add_subdirectory(data)       # dataset pipeline: manifests, representations, shards, streams
+add_subdirectory(train)      # the training loop
+add_subdirectory(eval)       # metrics, reports, plots, the detector read-out, evaluation
+add_subdirectory(sweep)      # ablation sweeps
+add_subdirectory(bench)      # motif bench
+add_subdirectory(cli)        # the motif binary
+
+install(DIRECTORY configs/ DESTINATION ${MOTIF_INSTALL_DATADIR}/configs)
+
+# tests/ mirrors the rooms, one gtest binary each. scripts/demo.sh builds only the `motif` target.
 enable_testing()
 add_subdirectory(tests)

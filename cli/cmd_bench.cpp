@@ -8,9 +8,9 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "bench/bench.h"
 #include "cli/commands.h"
-#include "common/kernels.h"
-#include "train/bench.h"
+#include "kernels/fused_or_reference.h"
 
 namespace motif::cli {
 
@@ -43,7 +43,7 @@ Action register_bench(CLI::App& app) {
                   "(its gain alone; repeatable): " + fmt::format("{}", fmt::join(kernel_names(), ", ")));
   cmd->add_option("--set", a->sets, "override a key: --set train.bf16=true (repeatable)");
   return [a] {
-    const auto config = train::load_train_config(a->config, a->sets);
+    const auto config = train::load_bench_config(a->config, a->sets);
     const auto result = train::run_bench(config, a->options);
     std::printf("%s", train::bench_report(result).c_str());
     std::fflush(stdout);

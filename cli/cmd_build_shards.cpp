@@ -4,8 +4,8 @@
 #include <memory>
 
 #include "cli/commands.h"
-#include "data/model_embedders.h"
 #include "data/build_shards.h"
+#include "data/model_embedders.h"
 
 namespace motif::cli {
 

@@ -1,17 +1,17 @@
 // motif cache-features --shards DIR (--model M [--config C] [--vision V] | --run RUN [--best] |
 //                       --config RUN_CONFIG [--set k=v ...]) [--dtype auto|bf16|f32] [--batch N]
 //                      [--threads N] [--force]
-// Stores the frozen vision tower's features of every shard image in the shards (data/SHARDS.md,
+// Stores the frozen vision tower's features of every shard image in the shards (docs/shards.md,
 // /features/vision_features) so `motif train` / `motif eval` skip the tower.
 #include <cstdio>
 
 #include "cli/commands.h"
 #include "common/error.h"
 #include "common/log.h"
-#include "common/runtime.h"
-#include "model/checkpoint.h"
-#include "train/cache_features.h"
+#include "kernels/threads.h"
+#include "train/feature_cache.h"
 #include "train/session.h"
+#include "weights/checkpoint.h"
 
 namespace motif::cli {
 
@@ -46,7 +46,7 @@ Action register_cache_features(CLI::App& app) {
       throw ConfigError("cache-features: give exactly one of --model M [--config C], --run RUN, "
                         "--config RUN_CONFIG");
     }
-    if (a->threads > 0) configure_threads(a->threads);
+    if (a->threads > 0) set_thread_override(a->threads);
     model::Llava model{nullptr};
     std::optional<train::Session> session;
     if (!a->model.empty()) {
@@ -70,9 +70,6 @@ Action register_cache_features(CLI::App& app) {
       a->options.source = "config " + a->config;
     }
     if (session) {
-      if (a->threads <= 0 && session->config.train.threads > 0) {
-        configure_threads(static_cast<int>(session->config.train.threads), session->config.train.bf16);
-      }
       model = session->model;
     }
     const auto r = train::cache_features(model, a->shards, a->options);

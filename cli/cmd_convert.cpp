@@ -3,7 +3,7 @@
 #include "cli/commands.h"
 #include "cli/model_options.h"
 #include "common/log.h"
-#include "model/checkpoint.h"
+#include "weights/checkpoint.h"
 
 namespace motif::cli {
 

@@ -7,8 +7,8 @@
 #include "cli/commands.h"
 #include "cli/detector_options.h"
 #include "data/pair_stream.h"
-#include "train/evaluation.h"
-#include "train/report.h"
+#include "eval/evaluation.h"
+#include "eval/report.h"
 
 namespace motif::cli {
 
@@ -31,8 +31,7 @@ Action register_eval(CLI::App& app) {
   return [det, req, threshold, feature_cache] {
     auto session = open_detector(*det);
     if (!feature_cache->empty()) {
-      data::parse_feature_cache_use(*feature_cache, "--feature-cache");
-      session.config.data.use_feature_cache = *feature_cache;
+      session.config.data.use_feature_cache = parse_enum(*feature_cache, data::kFeatureCacheUses, "--feature-cache");
     }
     if (*threshold >= 0) req->threshold = *threshold;
     if (req->out_dir.empty()) req->out_dir = det->run.empty() ? "eval" : det->run + "/eval";

@@ -10,9 +10,9 @@
 
 #include "cli/commands.h"
 #include "common/error.h"
-#include "model/checkpoint.h"
-#include "model/tensor_source.h"
-#include "model/weight_names.h"
+#include "weights/checkpoint.h"
+#include "weights/tensor_source.h"
+#include "weights/weight_names.h"
 
 namespace motif::cli {
 namespace {

@@ -6,7 +6,7 @@
 #include "cli/model_options.h"
 #include "common/log.h"
 #include "lora/adapter_io.h"
-#include "model/checkpoint.h"
+#include "weights/checkpoint.h"
 
 namespace motif::cli {
 

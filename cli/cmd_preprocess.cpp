@@ -6,9 +6,9 @@
 
 #include "cli/commands.h"
 #include "common/log.h"
-#include "data/image_preprocess.h"
-#include "data/pixel_values.h"
-#include "model/safetensors.h"
+#include "processor/image_preprocess.h"
+#include "processor/pixel_values.h"
+#include "weights/safetensors.h"
 
 namespace motif::cli {
 

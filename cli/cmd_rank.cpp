@@ -11,13 +11,13 @@
 #include <filesystem>
 
 #include "cli/commands.h"
-#include "train/report.h"
 #include "cli/detector_options.h"
 #include "cli/scoring_inputs.h"
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/log.h"
-#include "train/detector.h"
+#include "eval/detector.h"
+#include "eval/report.h"
 
 namespace motif::cli {
 namespace {

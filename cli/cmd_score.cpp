@@ -7,13 +7,13 @@
 #include <cstdio>
 
 #include "cli/commands.h"
-#include "train/report.h"
 #include "cli/detector_options.h"
 #include "cli/scoring_inputs.h"
 #include "common/error.h"
 #include "common/log.h"
-#include "train/detector.h"
-#include "train/metrics.h"
+#include "eval/detector.h"
+#include "eval/metrics.h"
+#include "eval/report.h"
 
 namespace motif::cli {
 namespace {

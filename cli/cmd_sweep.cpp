@@ -5,7 +5,7 @@
 
 #include "cli/commands.h"
 #include "common/atomic_file.h"
-#include "train/sweep.h"
+#include "sweep/sweep.h"
 
 namespace motif::cli {
 

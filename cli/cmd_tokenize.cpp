@@ -9,7 +9,7 @@
 #include <fmt/ranges.h>
 
 #include "cli/commands.h"
-#include "data/tokenizer.h"
+#include "processor/tokenizer.h"
 
 namespace motif::cli {
 

@@ -1,6 +1,7 @@
 // motif train --config FILE [--set k=v ...] [--out RUN] [--resume RUN]
 #include "cli/commands.h"
 #include "common/error.h"
+#include "eval/in_run_evaluator.h"
 #include "train/trainer.h"
 
 namespace motif::cli {
@@ -18,13 +19,13 @@ Action register_train(CLI::App& app) {
   cmd->add_option("--resume", a->resume, "continue the run in this folder from its newest checkpoint");
   return [a] {
     if (!a->resume.empty()) {
-      train::resume_training(a->resume);
+      train::resume_training(a->resume, train::shard_evaluator());
       return;
     }
     if (a->config.empty()) throw ConfigError("train: give --config FILE (or --resume RUN)");
     auto overrides = a->sets;
     if (!a->out.empty()) overrides.push_back("output.dir=" + a->out);
-    train::run_training(train::load_train_config(a->config, overrides));
+    train::run_training(train::load_train_config(a->config, overrides), train::shard_evaluator());
   };
 }
 

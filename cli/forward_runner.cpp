@@ -8,7 +8,7 @@
 #include "common/log.h"
 #include "lora/adapter_io.h"
 #include "lora/inject.h"
-#include "model/safetensors.h"
+#include "weights/safetensors.h"
 
 namespace motif::cli {
 namespace {
@@ -77,7 +77,7 @@ void run_forward(const model::ModelSpec& spec, const ForwardArgs& args) {
   model::write_safetensors(args.out, tensors, metadata);
   log_info("wrote {} (logits {}{}{})",
            args.out,
-           model::shape_str(out.logits.sizes()),
+           shape_str(out.logits.sizes()),
            out.loss.defined() ? fmt::format(", loss {:.6f}", out.loss.item<double>()) : "",
            args.grads ? fmt::format(", {} gradients", trainable.size()) : "");
 }

@@ -2,7 +2,7 @@
 
 #include <string>
 
-#include "model/checkpoint.h"
+#include "weights/checkpoint.h"
 
 namespace motif::cli {
 

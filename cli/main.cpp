@@ -7,7 +7,7 @@
 
 #include "cli/commands.h"
 #include "common/error.h"
-#include "common/runtime.h"
+#include "kernels/threads.h"
 
 int main(int argc, char** argv) {
   motif::reexec_for_openmp_waiting(argv);
@@ -22,7 +22,8 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   try {
-    motif::configure_threads(threads);
+    motif::set_thread_override(threads);
+    motif::configure_threads();  // the defaults until a session applies its run's settings
     motif::cli::run_selected(app);
   } catch (const motif::ConfigError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

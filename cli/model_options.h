@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "model/checkpoint.h"
+#include "weights/checkpoint.h"
 
 namespace motif::cli {
 

@@ -9,7 +9,7 @@
 
 #include "common/error.h"
 #include "common/log.h"
-#include "data/image_preprocess.h"
+#include "processor/image_preprocess.h"
 
 namespace motif::cli {
 namespace fs = std::filesystem;

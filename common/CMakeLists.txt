@@ -1,4 +1,6 @@
-motif_library(motif_common
-  SRCS error.cpp log.cpp atomic_file.cpp runtime.cpp blas_threads.cpp blas_gemm.cpp fp32_gemm.cpp gemm_profile.cpp kernels.cpp vector_math.cpp yaml_reader.cpp
-  DEPS ${TORCH_LIBRARIES} fmt::fmt yaml-cpp ${CMAKE_DL_LIBS})
+# Torch-free infrastructure: errors, logging, atomic files, the strict YAML reader, hashing, the
+# program's own file locations.
+motif_library(motif_common NO_PCH
+  SRCS error.cpp log.cpp atomic_file.cpp yaml_reader.cpp install_paths.cpp
+  DEPS fmt::fmt yaml-cpp)
 target_include_directories(motif_common PUBLIC ${CMAKE_BINARY_DIR}/generated)

@@ -30,4 +30,10 @@ void log_line(LogLevel level, const std::string& message) {
   std::fflush(stderr);
 }
 
+std::string format_duration(double seconds) {
+  const auto s = static_cast<int64_t>(seconds);
+  if (s >= 3600) return fmt::format("{}h{:02}m", s / 3600, (s % 3600) / 60);
+  return fmt::format("{}m{:02}s", s / 60, s % 60);
+}
+
 }  // namespace motif

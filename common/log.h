@@ -13,6 +13,9 @@ void set_log_level(LogLevel level);
 LogLevel log_level();
 void log_line(LogLevel level, const std::string& message);
 
+// "1h05m" or "3m07s" (whole seconds, truncated): elapsed times and ETAs in progress lines.
+std::string format_duration(double seconds);
+
 template <typename... Args>
 void log_info(fmt::format_string<Args...> f, Args&&... args) {
   log_line(LogLevel::kInfo, fmt::format(f, std::forward<Args>(args)...));

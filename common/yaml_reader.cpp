@@ -1,5 +1,7 @@
 #include "common/yaml_reader.h"
 
+#include "common/install_paths.h"
+
 namespace motif {
 
 std::string yaml_mark(const YAML::Node& node, const std::string& file) {
@@ -69,6 +71,17 @@ void apply_yaml_override(YAML::Node& root, const std::string& assignment) {
     chain.push_back(next);
   }
   chain.back()[parts.back()] = value;
+}
+
+YAML::Node load_yaml_file(const std::string& path, const std::string& what) {
+  const std::string resolved = resolve_shipped(path);
+  try {
+    return YAML::LoadFile(resolved);
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(fmt::format("{}: cannot open {}", path, what));
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(fmt::format("{}:{}:{}: {}", resolved, e.mark.line + 1, e.mark.column + 1, e.msg));
+  }
 }
 
 }  // namespace motif

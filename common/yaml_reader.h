@@ -9,6 +9,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "common/enum_names.h"
 #include "common/error.h"
 
 namespace motif {
@@ -32,6 +33,14 @@ class YamlReader {
                                     type_name<T>(), v.IsScalar() ? v.Scalar() : "<non-scalar>"));
     }
   }
+  // A string that must be one of `names` (common/enum_names.h), stored as its value.
+  template <typename E, size_t N>
+  void get_enum(const char* key, E& out, const EnumName<E> (&names)[N]) {
+    std::string text;
+    get(key, text);
+    if (text.empty()) return;
+    out = parse_enum(text, names, fmt::format("{}: {}{}", yaml_mark(node_[key], file_), prefix_, key));
+  }
   // A sub-mapping (or an undefined node when absent).
   YAML::Node child(const char* key);
   // Throws for the first key that no get()/child() asked for.
@@ -54,6 +63,11 @@ class YamlReader {
   std::string prefix_;
   std::set<std::string> seen_;
 };
+
+// Parses a YAML file; a relative path not found from the working directory is looked up among the
+// shipped files (common/install_paths.h). Throws ConfigError "FILE: cannot open WHAT" or
+// "FILE:LINE:COL: message".
+YAML::Node load_yaml_file(const std::string& path, const std::string& what);
 
 // Applies `key.sub=value` overrides (value parsed as YAML) to a tree; creates missing mappings.
 void apply_yaml_override(YAML::Node& root, const std::string& assignment);

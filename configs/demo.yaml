@@ -11,7 +11,7 @@
 # tokenizer MotIF's own question is ~290 tokens, too long for a 2-layer model trained from scratch
 # in minutes on 2 cores (measured: val F1 0.70 vs 0.96 at equal steps). Real runs use data.question: motif.
 model: {preset: demo, init_seed: 1}
-tokenizer: tests/fixtures/hf-tiny/tokenizer/tokenizer.model
+tokenizer: configs/tokenizers/tiny-512.model
 lora: {r: 8, alpha: 16, dropout: 0.05}
 trainable: {projector: true, vision_tower: true, language_model: true}
 optim: {lr: 1.0e-3, projector_lr: 1.0e-3, weight_decay: 0.0, max_grad_norm: 1.0}

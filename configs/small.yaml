@@ -1,6 +1,6 @@
 # Minutes on 2 cores: the `small` architecture (16 image tokens), LoRA r 16 + projector.
 model: {preset: small, init_seed: 1}
-tokenizer: tests/fixtures/hf-tiny/tokenizer/tokenizer.model
+tokenizer: configs/tokenizers/tiny-512.model
 lora: {r: 16, alpha: 32, dropout: 0.05}
 optim: {lr: 1.0e-3, projector_lr: 1.0e-3, weight_decay: 0.0, max_grad_norm: 1.0}
 schedule: {name: cosine, warmup_ratio: 0.03}

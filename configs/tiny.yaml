@@ -1,7 +1,7 @@
 # Seconds on 2 cores: the hf-tiny architecture, randomly initialised, a few steps of LoRA +
 # projector on shards from `motif synth`. Used by the tests (with --set overrides).
 model: {preset: tiny, init_seed: 1}
-tokenizer: tests/fixtures/hf-tiny/tokenizer/tokenizer.model
+tokenizer: configs/tokenizers/tiny-512.model
 lora: {r: 8, alpha: 16, dropout: 0.05}
 optim: {lr: 1.0e-3, projector_lr: 1.0e-3, weight_decay: 0.0, max_grad_norm: 1.0}
 schedule: {name: cosine, warmup_ratio: 0.03}

@@ -6,10 +6,10 @@
 
 #include "common/error.h"
 #include "common/log.h"
-#include "data/image_preprocess.h"
-#include "data/pixel_values.h"
-#include "data/tokenizer.h"
-#include "model/checkpoint.h"
+#include "processor/image_preprocess.h"
+#include "processor/pixel_values.h"
+#include "processor/tokenizer.h"
+#include "weights/checkpoint.h"
 
 namespace motif::data {
 namespace {

@@ -8,8 +8,8 @@
 #include <set>
 
 #include "common/error.h"
+#include "common/hashing.h"
 #include "common/log.h"
-#include "data/splitmix.h"
 #include "data/build_shards.h"
 #include "data/shard_reader.h"
 
@@ -32,21 +32,6 @@ void fisher_yates(std::vector<T>& v, std::mt19937_64& rng) {
 
 }  // namespace
 
-FeatureCacheUse parse_feature_cache_use(const std::string& name, const std::string& where) {
-  if (name == "auto") return FeatureCacheUse::kAuto;
-  if (name == "off") return FeatureCacheUse::kOff;
-  if (name == "require") return FeatureCacheUse::kRequire;
-  throw ConfigError(fmt::format("{}: '{}' is not a feature cache mode (auto, off, require)", where, name));
-}
-
-const char* to_string(FeatureCacheUse use) {
-  switch (use) {
-    case FeatureCacheUse::kAuto: return "auto";
-    case FeatureCacheUse::kRequire: return "require";
-    case FeatureCacheUse::kOff: break;
-  }
-  return "off";
-}
 
 std::string StreamState::to_json() const {
   return nlohmann::json{{"epoch", epoch}, {"position", position}, {"fingerprint", fingerprint}}.dump();

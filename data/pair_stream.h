@@ -39,6 +39,7 @@
 #include <variant>
 #include <vector>
 
+#include "common/enum_names.h"
 #include "data/shard_format.h"
 
 namespace motif::data {
@@ -48,8 +49,8 @@ enum class StreamMode { kGroups, kPairs };
 // data.use_feature_cache: off (always run the tower), auto (use a complete matching cache),
 // require (error unless every shard has a matching cache).
 enum class FeatureCacheUse { kOff, kAuto, kRequire };
-FeatureCacheUse parse_feature_cache_use(const std::string& name, const std::string& where);
-const char* to_string(FeatureCacheUse use);
+inline constexpr EnumName<FeatureCacheUse> kFeatureCacheUses[] = {
+    {"auto", FeatureCacheUse::kAuto}, {"off", FeatureCacheUse::kOff}, {"require", FeatureCacheUse::kRequire}};
 
 // What cached features must match to stand in for the session's vision tower.
 struct FeatureCachePolicy {

@@ -1,4 +1,4 @@
-// HDF5 shard schema, version 2 (documented for users in data/SHARDS.md). One shard holds a few
+// HDF5 shard schema, version 2 (documented for users in docs/shards.md). One shard holds a few
 // hundred demos: each rendered image once, and the demo's pairs (1 positive + N negatives)
 // referencing it. All strings are variable-length UTF-8; all datasets chunked + deflate.
 //
@@ -17,7 +17,7 @@
 //   /features/vision_features (v2, written by `motif cache-features`, data/shard_features.h)
 //                             [N, T, Dv] frozen-tower features per image: uint16 (bf16 bits) or
 //                             float32, chunk [1, T, Dv], Fletcher-32 checksummed; attrs dtype
-//                             ("bf16" | "f32"), tokens, dim, vision_hash (model/vision_hash.h),
+//                             ("bf16" | "f32"), tokens, dim, vision_hash (weights/vision_hash.h),
 //                             source, created_by
 //
 // Version 1 = version 2 without /features/vision_features; this build reads both.

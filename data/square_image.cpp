@@ -1,6 +1,6 @@
 #include "data/square_image.h"
 
-#include "data/image_preprocess.h"
+#include "processor/image_preprocess.h"
 
 #include <opencv2/imgproc.hpp>
 

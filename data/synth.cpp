@@ -14,8 +14,8 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/hashing.h"
 #include "common/log.h"
-#include "data/splitmix.h"
 #include "data/manifest.h"
 #include "data/synth_motions.h"
 #include "data/synth_render.h"

@@ -12,9 +12,9 @@
 #include "common/log.h"
 #include "lora/inject.h"
 #include "model/module_util.h"
-#include "model/safetensors.h"
-#include "model/tensor_source.h"
-#include "model/weight_names.h"
+#include "weights/safetensors.h"
+#include "weights/tensor_source.h"
+#include "weights/weight_names.h"
 
 namespace motif::lora {
 namespace fs = std::filesystem;
@@ -91,8 +91,8 @@ void fill(const model::TensorSource& source,
       problems.push_back(fmt::format("{}: key \"{}\" has shape {}, expected {}",
                                      source.origin(key),
                                      key,
-                                     model::shape_str(shape),
-                                     model::shape_str(it->second.sizes())));
+                                     shape_str(shape),
+                                     shape_str(it->second.sizes())));
       continue;
     }
     it->second.copy_(source.get(key));

@@ -5,9 +5,9 @@
 #include <torch/torch.h>
 
 #include "common/error.h"
-#include "common/blas_threads.h"
-#include "common/fp32_gemm.h"
-#include "common/kernels.h"
+#include "kernels/blas_threads.h"
+#include "kernels/fp32_gemm.h"
+#include "kernels/fused_or_reference.h"
 
 namespace motif::lora {
 namespace {
@@ -16,7 +16,7 @@ using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
 
 // y [N, out] += s · (x [N, in] · Aᵀ) · Bᵀ in place, every GEMM skinny (one side is r): on one
-// OpenBLAS thread, or on oneDNN (common/fp32_gemm.h). Backward is autograd's own mm/addmm backward for these layouts (torch 1.13
+// OpenBLAS thread, or on oneDNN (kernels/fp32_gemm.h). Backward is autograd's own mm/addmm backward for these layouts (torch 1.13
 // mm_mat1_backward / mm_mat2_backward: A and B enter transposed, so their gradients are computed
 // as gradᵀ·input), so the numbers are those of the plain ATen graph.
 struct LoraAddFunction : public torch::autograd::Function<LoraAddFunction> {

@@ -31,7 +31,7 @@ class LoraDelta : public model::LinearDelta {
   at::Tensor forward(const at::Tensor& x) override;  // x [..., in] -> [..., out] in x's dtype
   // y += scaling · (dropout(x)·Aᵀ)·Bᵀ, the second product accumulated into y (beta 1, alpha
   // scaling): no [N, out] temporaries for the product, the scaling and the sum; all GEMMs on one
-  // BLAS thread (common/blas_threads.h). fp32 only; other dtypes add forward(x).
+  // BLAS thread (kernels/blas_threads.h). fp32 only; other dtypes add forward(x).
   void add_to(at::Tensor& y, const at::Tensor& x) override;
   // A, B and the scaling, unless dropout is active (training with dropout > 0).
   std::optional<model::LowRankFactors> low_rank() const override;

@@ -1,30 +1,19 @@
-// Eager scaled-dot-product attention as transformers 4.40 computes it (scores in the activation
-// dtype, softmax in float32), in two layouts:
-//
-//  * eager_attention: every query row attends to its own keys (optionally after a prefix that was
-//    already concatenated in front).
-//  * grouped_prefix_attention: shared-prefix groups. Rows come in G consecutive blocks of K rows;
-//    block g continues prefix row g. Each row attends to its group's prefix keys and (masked) to
-//    its own segment. The prefix part runs as one GEMM per group and head over all K·T query rows
-//    of the group, instead of copying the prefix keys/values once per row; the softmax spans both
-//    parts at once, so the result equals eager attention over cat(prefix, own) keys.
-//
-// Queries must already carry the 1/sqrt(head_dim) factor (apply it to q, T×d values, rather than
-// to the T×S scores).
+// Which attention kernel each call takes (kernels/attention.h holds them and their reference):
+// the fp32 kernels when the fused set has them (kernels/fused_or_reference.h), else eager
+// attention as transformers 4.40 computes it. Queries carry the 1/sqrt(head_dim) factor.
 #pragma once
 
 #include <ATen/core/Tensor.h>
 
+#include "kernels/attention.h"
+
 namespace motif::model {
 
-// q [B, H, T, d]; k, v [B, Hkv, S, d]; mask additive, broadcastable to [B, 1, T, S], or undefined
-// -> [B, T, H·d] (heads concatenated, ready for o_proj). H must be a multiple of Hkv (grouped-query attention repeats kv heads).
-at::Tensor eager_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v, const at::Tensor& mask);
+using kernels::eager_attention;
 
 // Self-attention under a causal mask: q [B, H, T, d]; k, v [B, Hkv, T, d]; mask additive
 // [1 or B, 1, T, T] hiding every key after its query (causal_mask with no prefix; key padding on
-// top is fine) -> [B, T, H·d]. fp32 with the fused kernels: queries in `blocks` row blocks, each
-// scored only against the keys up to its last row (the rest are masked, probability exactly 0).
+// top is fine) -> [B, T, H·d]. fp32 with the fused kernels: kernels::block_attention in `blocks` row blocks.
 // Otherwise, or with blocks <= 1: eager_attention.
 at::Tensor causal_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v, const at::Tensor& mask,
                             int64_t blocks);

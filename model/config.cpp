@@ -7,8 +7,8 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/install_paths.h"
 #include "common/yaml_reader.h"
-#include "motif/build_paths.h"
 
 namespace motif::model {
 namespace fs = std::filesystem;
@@ -172,14 +172,7 @@ LlavaConfig llava_config_from_yaml(const YAML::Node& node, const std::string& wh
 }
 
 LlavaConfig load_yaml_config(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(fmt::format("{}: cannot open model config", path));
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(fmt::format("{}:{}:{}: {}", path, e.mark.line + 1, e.mark.column + 1, e.msg));
-  }
+  YAML::Node root = load_yaml_file(path, "model config");
   // A run config (configs/tiny.yaml) names its model under `model:` by preset or config file;
   // a preset file (configs/models/tiny.yaml) is the architecture itself.
   if (root.IsMap() && root["model"] && root["model"].IsMap()) {
@@ -191,14 +184,15 @@ LlavaConfig load_yaml_config(const std::string& path) {
   return llava_config_from_yaml(root, path);
 }
 
-LlavaConfig load_config(const std::string& path_or_preset) {
+LlavaConfig load_config(const std::string& given) {
+  const std::string path_or_preset = resolve_shipped(given);
   const fs::path p(path_or_preset);
   const auto ext = p.extension().string();
   if (ext == ".json") return load_hf_config(path_or_preset);
   if (ext == ".yaml" || ext == ".yml") return load_yaml_config(path_or_preset);
   if (fs::is_directory(p) && fs::exists(p / "config.json")) return load_hf_config((p / "config.json").string());
   // Presets: configs/models/<name>.yaml, then configs/<name>.yaml (llava-1.5-7b lives there).
-  for (const auto& base : {fs::path(MOTIF_SOURCE_DIR) / "configs", fs::path("configs")}) {
+  for (const auto& base : {shipped_root() / "configs", fs::path("configs")}) {
     for (const auto& candidate : {base / "models" / (path_or_preset + ".yaml"), base / (path_or_preset + ".yaml")}) {
       if (fs::exists(candidate)) return load_yaml_config(candidate.string());
     }

@@ -5,11 +5,11 @@
 #include <limits>
 
 #include "common/error.h"
+#include "kernels/silu_mul.h"
 #include "model/attention.h"
 #include "model/gradient_checkpoint.h"
 #include "model/rotary.h"
 #include "model/shared_input_linears.h"
-#include "model/silu_mul.h"
 
 namespace motif::model {
 namespace {
@@ -77,46 +77,6 @@ at::Tensor LlamaAttentionImpl::forward(const at::Tensor& h, const at::Tensor& co
   return o_proj->forward(out);
 }
 
-at::Tensor LlamaAttentionImpl::forward_two_part(const at::Tensor& h, const TwoPartLayout& p, bool last) {
-  const int64_t n = h.size(0), np = p.prefix_rows(), nc = p.cont_rows();
-  MOTIF_CHECK(n == np + nc, "two-part attention: {} rows for {} prefix + {} continuation rows", n, np, nc);
-  // x [N, heads, d] -> its prefix rows as (G, heads, Tp, d) and continuation rows as (R, heads, Tc, d),
-  // views. split, not two narrows: its backward concatenates the parts' gradients instead of
-  // zero-filling a full-size gradient per part and adding them.
-  auto parts = [&](const at::Tensor& x) {
-    const auto rows = at::split_with_sizes(x, {np, nc}, 0);
-    return std::pair{rows[0].view({p.groups, p.prefix_len, x.size(1), x.size(2)}).transpose(1, 2),
-                     rows[1].view({p.rows, p.cont_len, x.size(1), x.size(2)}).transpose(1, 2)};
-  };
-  // q, k, v (only k, v in the last layer) as one product over every row.
-  auto projections = last ? shared_input_linears({k_proj.get(), v_proj.get()}, h)
-                          : shared_input_linears({k_proj.get(), v_proj.get(), q_proj.get()}, h);
-  // (1, N, ·, d) -> (N, ·, d) by view, not [0]: select's backward zero-fills and copies.
-  auto k = rope_rows(projections[0].view({1, n, n_kv_heads, head_dim}), p.cos, p.sin, 1.0)
-               .view({n, n_kv_heads, head_dim});
-  auto v = projections[1].view({n, n_kv_heads, head_dim});
-  const auto [kp, kc] = parts(k);
-  const auto [vp, vc] = parts(v);
-  const double scale = 1.0 / std::sqrt(static_cast<double>(head_dim));
-  if (last) {  // the answer rows' queries only; the prefix needs nothing more from this layer
-    const int64_t r = p.rows;
-    auto q = rope_rows(q_proj->forward(h.index_select(0, p.answer_rows)).view({r, 1, n_heads, head_dim}),
-                       p.cos[0].index_select(0, p.answer_rows).unsqueeze(1),
-                       p.sin[0].index_select(0, p.answer_rows).unsqueeze(1), scale)
-                 .transpose(1, 2);                                                   // (R, H, 1, d)
-    auto index = p.answer_positions.view({r, 1, 1, 1}).expand({r, 1, 1, p.cont_len});
-    auto mask = p.cont_mask.gather(2, index);                                       // (R, 1, 1, Tc)
-    auto out = grouped_prefix_attention(q, kc, vc, mask, kp, vp, p.prefix_bias);    // (R, 1, H·d)
-    return o_proj->forward(out.reshape({r, n_heads * head_dim}));
-  }
-  const auto [qp, qc] = parts(
-      rope_rows(projections[2].view({1, n, n_heads, head_dim}), p.cos, p.sin, scale).view({n, n_heads, head_dim}));
-  auto out_p = causal_attention(qp, kp, vp, p.prefix_mask, causal_blocks(p.prefix_len));          // (G, Tp, H·d)
-  auto out_c = grouped_prefix_attention(qc, kc, vc, p.cont_mask, kp, vp, p.prefix_bias);          // (R, Tc, H·d)
-  const int64_t width = n_heads * head_dim;
-  return o_proj->forward(at::cat({out_p.reshape({np, width}), out_c.reshape({nc, width})}));
-}
-
 LlamaMLPImpl::LlamaMLPImpl(const LlamaConfig& c, const at::TensorOptions& o) {
   gate_proj = register_module("gate_proj", Linear(c.hidden_size, c.intermediate_size, false, o));
   up_proj = register_module("up_proj", Linear(c.hidden_size, c.intermediate_size, false, o));
@@ -125,7 +85,7 @@ LlamaMLPImpl::LlamaMLPImpl(const LlamaConfig& c, const at::TensorOptions& o) {
 
 at::Tensor LlamaMLPImpl::forward(const at::Tensor& h) {
   const auto gate_up = shared_input_linears({gate_proj.get(), up_proj.get()}, h);
-  return down_proj->forward(silu_mul(gate_up[0], gate_up[1]));
+  return down_proj->forward(kernels::silu_mul(gate_up[0], gate_up[1]));
 }
 
 LlamaDecoderLayerImpl::LlamaDecoderLayerImpl(const LlamaConfig& c, const at::TensorOptions& o) {
@@ -141,12 +101,6 @@ at::Tensor LlamaDecoderLayerImpl::forward(const at::Tensor& x, const at::Tensor&
                                           const LayerContext& ctx, LayerKV* kv_out) {
   const auto residual = ctx.query_index.defined() ? select_positions(x, ctx.query_index) : x;
   auto h = residual + self_attn->forward(input_layernorm->forward(x), cos, sin, mask, ctx, kv_out);
-  return h + mlp->forward(post_attention_layernorm->forward(h));
-}
-
-at::Tensor LlamaDecoderLayerImpl::forward_two_part(const at::Tensor& x, const TwoPartLayout& p, bool last) {
-  const auto residual = last ? x.index_select(0, p.answer_rows) : x;
-  auto h = residual + self_attn->forward_two_part(input_layernorm->forward(x), p, last);
   return h + mlp->forward(post_attention_layernorm->forward(h));
 }
 
@@ -204,23 +158,6 @@ at::Tensor LlamaModelImpl::forward(const at::Tensor& inputs_embeds, const at::Te
   h = norm->forward(h);
   tap(opts.taps, "final_norm_output", h);
   return h;
-}
-
-at::Tensor LlamaModelImpl::forward_two_part(const at::Tensor& inputs_embeds, const TwoPartLayout& layout,
-                                            bool checkpoint_layers) {
-  auto h = inputs_embeds;
-  for (size_t i = 0; i < layer_list.size(); ++i) {
-    const bool last = i + 1 == layer_list.size();
-    auto& layer = layer_list[i];
-    if (checkpoint_layers && at::GradMode::is_enabled()) {
-      // The recomputation runs in backward, after this loop: the layout by value.
-      h = checkpointed([layer, layout, last](const at::Tensor& x) mutable { return layer->forward_two_part(x, layout, last); },
-                       h);
-    } else {
-      h = layer->forward_two_part(h, layout, last);
-    }
-  }
-  return norm->forward(h);
 }
 
 LlamaForCausalLMImpl::LlamaForCausalLMImpl(const LlamaConfig& c, const at::TensorOptions& o) {

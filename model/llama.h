@@ -36,24 +36,6 @@ struct LayerContext {
                                     // (causal_attention may skip those blocks)
 };
 
-// Shared-prefix groups in one pass per layer (forward_shared_prefix): the G prefixes' rows [G·Tp]
-// and then the R = G·K continuations' rows [R·Tc] side by side as one [N, D] batch, so every
-// linear, norm and the MLP run once over N = G·Tp + R·Tc rows (larger, faster GEMMs than two
-// passes); the attention runs per part: causal over each prefix, and each continuation over its
-// group's prefix keys/values plus (causally) its own (grouped_prefix_attention).
-struct TwoPartLayout {
-  int64_t groups = 0, prefix_len = 0;  // G, Tp
-  int64_t rows = 0, cont_len = 0;      // R (a multiple of G: K per group, in order), Tc
-  at::Tensor prefix_mask;              // additive [G, 1, Tp, Tp], causal_mask of the prefixes
-  at::Tensor cont_mask;                // additive [R, 1, Tc, Tc], causal_mask of the continuations
-  at::Tensor prefix_bias;              // additive [G, 1, 1, Tp], or undefined (no prefix padding)
-  at::Tensor cos, sin;                 // [1, N, head_dim]: the prefix positions, then the continuations'
-  at::Tensor answer_rows;              // [R] int64: each continuation's answer row among the N
-  at::Tensor answer_positions;         // [R] int64: the same, as an index into its continuation
-  int64_t prefix_rows() const { return groups * prefix_len; }
-  int64_t cont_rows() const { return rows * cont_len; }
-};
-
 class LlamaAttentionImpl : public torch::nn::Module {
  public:
   LlamaAttentionImpl(const LlamaConfig& config, const at::TensorOptions& options);
@@ -62,8 +44,6 @@ class LlamaAttentionImpl : public torch::nn::Module {
                      const at::Tensor& mask, const LayerContext& context, LayerKV* kv_out);
   // Only this segment's keys (after RoPE) and values [B, Hkv, T, d], as forward writes to kv_out.
   LayerKV keys_values(const at::Tensor& h, const at::Tensor& cos, const at::Tensor& sin);
-  // TwoPartLayout: h [N, D] (normed) -> [N, D], or [R, D] (the answer rows' queries only) when `last`.
-  at::Tensor forward_two_part(const at::Tensor& h, const TwoPartLayout& layout, bool last);
   Linear q_proj{nullptr}, k_proj{nullptr}, v_proj{nullptr}, o_proj{nullptr};
   int64_t n_heads, n_kv_heads, head_dim;
 };
@@ -82,8 +62,6 @@ class LlamaDecoderLayerImpl : public torch::nn::Module {
   LlamaDecoderLayerImpl(const LlamaConfig& config, const at::TensorOptions& options);
   at::Tensor forward(const at::Tensor& x, const at::Tensor& cos, const at::Tensor& sin,
                      const at::Tensor& mask, const LayerContext& context, LayerKV* kv_out);
-  // TwoPartLayout: x [N, D] -> [N, D], or [R, D] (the answer rows) when `last`.
-  at::Tensor forward_two_part(const at::Tensor& x, const TwoPartLayout& layout, bool last);
   LlamaAttention self_attn{nullptr};
   LlamaMLP mlp{nullptr};
   RMSNorm input_layernorm{nullptr}, post_attention_layernorm{nullptr};
@@ -112,9 +90,6 @@ class LlamaModelImpl : public torch::nn::Module {
   // -> final-norm hidden states [B, T, D] ([B, 1, D] with last_layer_query)
   at::Tensor forward(const at::Tensor& inputs_embeds, const at::Tensor& position_ids,
                      const at::Tensor& mask, const DecoderOptions& opts = {});
-  // TwoPartLayout: inputs_embeds [N, D] -> final-norm hidden states of the answer rows [R, D].
-  at::Tensor forward_two_part(const at::Tensor& inputs_embeds, const TwoPartLayout& layout,
-                              bool checkpoint_layers = false);
   LlamaConfig config;
   torch::nn::ModuleList layers{nullptr};
   std::vector<LlamaDecoderLayer> layer_list;

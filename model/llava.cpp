@@ -33,6 +33,26 @@ at::Tensor LlavaImpl::vision_features(const at::Tensor& pixel_values, Taps* taps
   return hidden.slice(1, 1);  // drop CLS → (N, P, Dv)
 }
 
+at::Tensor LlavaImpl::tower_features(const at::Tensor& pixel_values, Taps* taps) {
+  std::optional<at::NoGradGuard> no_grad;
+  if (!vision_model->class_embedding.requires_grad()) no_grad.emplace();
+  return vision_features(pixel_values, taps);
+}
+
+ImageFeatures LlavaImpl::image_features(const at::Tensor& pixel_values, const at::Tensor& cached, Taps* taps) {
+  ImageFeatures out;
+  if (cached.defined()) {
+    check_shape(cached, {-1, config.image_tokens(), config.vision.hidden_size}, "vision_features");
+    // Cached features (motif cache-features) enter in the dtype the tower computes in, so the
+    // rest of the forward sees what vision_features() would have returned.
+    out.vision = cached.to(vision_model->class_embedding.scalar_type());
+  } else if (pixel_values.defined()) {
+    out.vision = tower_features(pixel_values, taps);
+  }
+  if (out.vision.defined()) out.projected = multi_modal_projector->forward(out.vision);
+  return out;
+}
+
 at::Tensor LlavaImpl::lm_logits(const at::Tensor& hidden) {
   return language_model->lm_head->forward(hidden);
 }
@@ -56,23 +76,10 @@ at::Tensor shifted_lm_loss(const at::Tensor& logits, const at::Tensor& labels,
 
 LlavaOutput LlavaImpl::forward(const LlavaInputs& in, const ForwardOptions& opts) {
   LlavaOutput out;
-  if (in.vision_features.defined()) {
-    check_shape(in.vision_features, {-1, config.image_tokens(), config.vision.hidden_size},
-                "vision_features");
-    // Cached features (motif cache-features) enter in the dtype the tower computes in, so the
-    // rest of the forward sees what vision_features() would have returned.
-    out.vision_features = in.vision_features.to(vision_model->class_embedding.scalar_type());
-  } else if (in.pixel_values.defined()) {
-    // The tower is frozen in LLaVA/MotIF (spec §1.3): no graph unless a caller unfroze it.
-    const bool frozen = !vision_model->class_embedding.requires_grad();
-    std::optional<at::NoGradGuard> no_grad;
-    if (frozen) no_grad.emplace();
-    out.vision_features = vision_features(in.pixel_values, opts.taps);
-  }
-  if (out.vision_features.defined()) {
-    out.image_features = multi_modal_projector->forward(out.vision_features);
-    tap(opts.taps, "image_features", out.image_features);
-  }
+  const auto image = image_features(in.pixel_values, in.vision_features, opts.taps);
+  out.vision_features = image.vision;
+  out.image_features = image.projected;
+  if (out.image_features.defined()) tap(opts.taps, "image_features", out.image_features);
   auto lm = language_model;
   out.merged = merge_image_features(
       in.input_ids, in.attention_mask, in.labels, out.image_features,

@@ -35,6 +35,12 @@ struct ForwardOptions {
   Taps* taps = nullptr;         // vision_selected_hidden_state, decoder_layer_{i}_output, ...
 };
 
+// The decoder's image tokens and the tower features they came from.
+struct ImageFeatures {
+  at::Tensor vision;     // [N, P, Dv] selected tower features
+  at::Tensor projected;  // [N, P, D] after the projector
+};
+
 struct LlavaOutput {
   at::Tensor logits;            // [B, T, V] (full) or [B, K, V] (positions) or undefined
   at::Tensor loss;              // [] when labels were given: HF's shifted mean CE
@@ -49,6 +55,13 @@ class LlavaImpl : public torch::nn::Module {
 
   // pixel_values [N, 3, S, S] -> selected features [N, P, Dv] (CLS dropped for "default").
   at::Tensor vision_features(const at::Tensor& pixel_values, Taps* taps = nullptr);
+  // The same without a graph while the tower is frozen (LLaVA/MotIF, spec §1.3).
+  at::Tensor tower_features(const at::Tensor& pixel_values, Taps* taps = nullptr);
+  // The image tokens every path takes (forward, shared-prefix groups, the training step):
+  // tower features computed before (the feature cache; [N, P, Dv], cast to the tower's dtype) or
+  // else tower_features(pixel_values), then the projector. Both undefined: an empty result.
+  ImageFeatures image_features(const at::Tensor& pixel_values, const at::Tensor& vision_features,
+                               Taps* taps = nullptr);
   LlavaOutput forward(const LlavaInputs& inputs, const ForwardOptions& options = {});
   // Hidden states [..., D] -> logits [..., V].
   at::Tensor lm_logits(const at::Tensor& hidden);

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "kernels/tensor_checks.h"
+
 namespace motif::model {
 
 using Taps = std::map<std::string, at::Tensor>;
@@ -21,10 +23,5 @@ inline void tap(Taps* taps, const std::string& name, const at::Tensor& t) {
 // Registers an uninitialised parameter (weights are loaded or initialised afterwards).
 at::Tensor make_param(torch::nn::Module& m, const std::string& name, at::IntArrayRef shape,
                       const at::TensorOptions& options);
-
-// "expected [*, 577, 1024], got [2, 50, 1024]" (-1 = any) as a motif::Error naming `what`.
-void check_shape(const at::Tensor& t, const std::vector<int64_t>& expected, const std::string& what);
-
-std::string shape_str(at::IntArrayRef shape);
 
 }  // namespace motif::model

@@ -17,17 +17,11 @@ class LayerNormImpl : public torch::nn::Module {
 };
 TORCH_MODULE(LayerNorm);
 
-// The transformers formula in ATen ops: y = weight · (x32 · rsqrt(mean(x32²) + eps)).to(x.dtype).
-at::Tensor rms_norm_reference(const at::Tensor& x, const at::Tensor& weight, double eps);
-
 class RMSNormImpl : public torch::nn::Module {
  public:
   RMSNormImpl(int64_t dim, double eps, const at::TensorOptions& options);
-  // rms_norm_reference's result. fp32 x and weight take one fused kernel (forward: a pass for the
-  // mean square and one for the output; backward: one per row), instead of ATen's five ops and
-  // their backward; every float operation after the mean square is the reference's, the mean
-  // square itself is summed in a different order (eight partial sums), so results differ from the
-  // reference by float rounding only.
+  // kernels::rms_norm_reference's result; fp32 x and weight take the fused kernel
+  // (kernels/rms_norm.h) unless the reference kernels are chosen.
   at::Tensor forward(const at::Tensor& x);  // [..., dim]
   at::Tensor weight;
   double eps;

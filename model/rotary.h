@@ -7,20 +7,19 @@
 
 #include <utility>
 
+#include "kernels/rope.h"
+
 namespace motif::model {
+
+using kernels::apply_rope;
 
 // position_ids [B, T] (int64) -> (cos, sin), each [B, T, head_dim] float32.
 std::pair<at::Tensor, at::Tensor> rope_cos_sin(const at::Tensor& position_ids, int64_t head_dim,
                                                double theta);
 
-// x [B, H, T, head_dim]; cos/sin [B, T, head_dim] (cast to x's dtype). The reference formula.
-at::Tensor apply_rope(const at::Tensor& x, const at::Tensor& cos, const at::Tensor& sin);
-
-// The same rotation, times `scale` (the attention's 1/sqrt(d) for queries, 1 for keys), on the
-// projection's own layout: x [B, T, H, head_dim] -> [B, T, H, head_dim]. One pass forward and one
-// backward instead of ATen's neg/cat/mul/mul/add and their backward; the float operations are those
-// of apply_rope(...) * scale in the same order, so the results are bit-identical (fp32; other
-// dtypes take the reference formula).
+// The rotation times `scale` (the attention's 1/sqrt(d) for queries, 1 for keys) on the projection's
+// own layout: x [B, T, H, head_dim] -> [B, T, H, head_dim]. fp32 takes kernels::rope_rows_fused
+// (bit-identical to apply_rope(...) * scale); other dtypes and the reference kernels the formula.
 at::Tensor rope_rows(const at::Tensor& x, const at::Tensor& cos, const at::Tensor& sin, double scale);
 
 }  // namespace motif::model

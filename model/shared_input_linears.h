@@ -7,7 +7,7 @@
 // oneDNN's bf16 GEMM under train.bf16), and either no deltas or a
 // low-rank delta (LoRA without active dropout) on every linear (kernel shared_input_linears);
 // anything else runs each Linear's own forward. Results equal the separate Linears to float
-// rounding (tests/model/fused_ops_test.cpp).
+// rounding (tests/kernels/fused_ops_test.cpp).
 //
 // The first fused call packs the weights into one buffer, each Linear's weight becoming its row
 // block (set_data: the memory does not grow), so later calls multiply by them without a copy.

@@ -2,12 +2,12 @@
 
 #include <torch/torch.h>
 
-#include <optional>
 #include <tuple>
 
 #include "common/error.h"
 #include "model/llava.h"
 #include "model/rotary.h"
+#include "model/two_part_decoder.h"
 
 namespace motif::model {
 
@@ -26,19 +26,8 @@ SharedPrefixOutput forward_shared_prefix(LlavaImpl& model, const SharedPrefixInp
                             in.group_of_row.max().item<int64_t>() < groups),
               "group_of_row must index the {} prefixes", groups);
 
-  // 1. Image features, exactly as LlavaImpl::forward computes them.
-  at::Tensor image_features;
-  if (in.vision_features.defined()) {
-    check_shape(in.vision_features, {-1, model.config.image_tokens(), model.config.vision.hidden_size},
-                "vision_features");
-    image_features = model.multi_modal_projector->forward(in.vision_features);
-  } else if (in.pixel_values.defined()) {
-    std::optional<at::NoGradGuard> no_grad;
-    if (!model.vision_model->class_embedding.requires_grad()) no_grad.emplace();
-    auto features = model.vision_features(in.pixel_values);
-    no_grad.reset();
-    image_features = model.multi_modal_projector->forward(features);
-  }
+  // 1. The image tokens, as every path takes them.
+  const at::Tensor image_features = model.image_features(in.pixel_values, in.vision_features).projected;
 
   // 2. The prefixes (image spliced in) and the continuations' embeddings and positions.
   auto lm = model.language_model;
@@ -74,7 +63,7 @@ SharedPrefixOutput forward_shared_prefix(LlavaImpl& model, const SharedPrefixInp
     layout.answer_positions = logit_positions;
     layout.answer_rows = layout.prefix_rows() + at::arange(rows, at::kLong) * cont_len + logit_positions;
     auto x = at::cat({prefix.inputs_embeds.reshape({-1, dim}), embeds.reshape({-1, dim})});  // (N, D)
-    auto hidden = lm->model->forward_two_part(x, layout, opts.checkpoint_layers);             // (R, D)
+    auto hidden = two_part_decoder(*lm->model, x, layout, opts.checkpoint_layers);             // (R, D)
     return {model.lm_logits(hidden), prefix_lengths};
   }
 

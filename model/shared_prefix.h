@@ -11,7 +11,7 @@
 //   auto logits = forward_shared_prefix(*model, in).logits;   // [R, V] at pos (continuation index)
 //
 // Regular groups (K consecutive rows per group, MotIF's 11) run the prefixes and continuations in
-// one pass per layer (model/llama.h: TwoPartLayout); others run the prefixes first, then the
+// one pass per layer (model/two_part_decoder.h); others run the prefixes first, then the
 // continuations against a per-row copy of their prefix keys/values.
 #pragma once
 

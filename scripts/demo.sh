@@ -5,7 +5,7 @@
 #   val: precision P recall R | test: precision P recall R
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh
+MOTIF_BUILD_TARGET=motif scripts/setup.sh  # the binary only; scripts/test.sh builds the tests
 MOTIF=build/cli/motif
 OUT=${MOTIF_OUT:-out/demo}
 HUMAN=${MOTIF_DEMO_HUMAN:-1000}

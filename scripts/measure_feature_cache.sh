@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Feature-cache measurement (README "Feature cache"): cache build throughput and motif eval time with
+# Feature-cache measurement (docs/training.md, "Feature cache"): cache build throughput and motif eval time with
 # and without the cache, on the demo model (configs/models/demo.yaml) and `motif synth` data.
 set -euo pipefail
 cd "$(dirname "$0")/.."

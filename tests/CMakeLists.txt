@@ -8,55 +8,69 @@ target_include_directories(motif_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(motif_test_support PUBLIC motif_common GTest::gtest GTest::gmock ${TORCH_LIBRARIES} PRIVATE motif_warnings)
 target_compile_definitions(motif_test_support PRIVATE
   MOTIF_FIXTURES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
-  MOTIF_BINARY_PATH="$<TARGET_FILE:motif>")
+  MOTIF_BINARY_PATH="$<TARGET_FILE:motif>"
+  MOTIF_BUILD_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(motif_test_support motif)
 motif_test_code(motif_test_support)
 
-motif_test(model_tests
-  SRCS model/safetensors_test.cpp model/llava_parity_test.cpp model/weight_loader_test.cpp
-       model/cli_test.cpp model/shared_prefix_test.cpp model/fused_ops_test.cpp model/vector_kernels_test.cpp
-       model/bf16_gemm_test.cpp
-  DEPS motif_model motif_lora)
+# One binary per room; tests/<room>/ holds the tests of <room>/ (tests/cli/ the subcommands).
+set(MOTIF_COMMON_TEST_SRCS common/hashing_test.cpp common/install_paths_test.cpp)
+set_source_files_properties(${MOTIF_COMMON_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_test(common_tests SRCS ${MOTIF_COMMON_TEST_SRCS} DEPS motif_common)
 
-motif_test(data_tests
-  SRCS data/tokenizer_test.cpp data/prompt_test.cpp data/image_preprocess_test.cpp data/cli_data_test.cpp
-       data/model_embedders_test.cpp
-  DEPS motif_data motif_model nlohmann_json::nlohmann_json)
-set(MOTIF_DATASET_TEST_SRCS
-  data/representation_test.cpp
-  data/negatives_test.cpp
-  data/shards_test.cpp
-  data/manifest_test.cpp)
-motif_test(dataset_tests
-  SRCS ${MOTIF_DATASET_TEST_SRCS}
-  DEPS motif_dataset)
-set_source_files_properties(${MOTIF_DATASET_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
-set(MOTIF_METRICS_TEST_SRCS
-  train/metrics_test.cpp
-  train/report_test.cpp
-  train/plot_test.cpp)
-set_source_files_properties(${MOTIF_METRICS_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
-motif_test(metrics_tests
-  SRCS ${MOTIF_METRICS_TEST_SRCS}
-  DEPS motif_train_metrics)
+motif_test(kernels_tests
+  SRCS kernels/fused_ops_test.cpp kernels/vector_kernels_test.cpp kernels/bf16_gemm_test.cpp
+  DEPS motif_kernels motif_model motif_weights motif_lora)
+
+motif_test(model_tests
+  SRCS model/llava_parity_test.cpp model/shared_prefix_test.cpp model/gradient_checkpoint_test.cpp
+  DEPS motif_model motif_weights motif_lora)
+
+motif_test(weights_tests
+  SRCS weights/safetensors_test.cpp weights/weight_loader_test.cpp
+  DEPS motif_weights motif_model)
 
 motif_test(lora_tests
   SRCS lora/lora_config_test.cpp lora/lora_golden_test.cpp lora/adapter_io_test.cpp
-       lora/cli_lora_test.cpp lora/gradient_checkpoint_test.cpp
-  DEPS motif_lora motif_model)
+  DEPS motif_lora motif_weights motif_model)
+
+motif_test(processor_tests
+  SRCS processor/tokenizer_test.cpp processor/prompt_test.cpp processor/image_preprocess_test.cpp
+  DEPS motif_processor motif_weights nlohmann_json::nlohmann_json opencv_imgcodecs)
+
+set(MOTIF_DATA_TEST_SRCS data/representation_test.cpp data/negatives_test.cpp data/shards_test.cpp data/manifest_test.cpp)
+set_source_files_properties(${MOTIF_DATA_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_test(data_tests
+  SRCS ${MOTIF_DATA_TEST_SRCS} data/model_embedders_test.cpp
+  DEPS motif_data motif_weights)
 
 motif_test(train_tests
   SRCS train/schedule_test.cpp train/train_config_test.cpp train/trainer_test.cpp train/group_batch_test.cpp
-       train/detector_test.cpp train/feature_cache_test.cpp train/demo_pipeline_test.cpp
-       train/step_flops_test.cpp train/shipped_configs_test.cpp
-  DEPS motif_train)
+       train/feature_cache_test.cpp train/step_test.cpp
+  DEPS motif_eval motif_train)
 
-motif_test(cli_tests
-  SRCS cli/detector_cli_test.cpp cli/bench_cli_test.cpp
-  DEPS motif_train motif_dataset nlohmann_json::nlohmann_json)
+set(MOTIF_EVAL_TEST_SRCS eval/metrics_test.cpp eval/report_test.cpp eval/plot_test.cpp)
+set_source_files_properties(${MOTIF_EVAL_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_test(eval_tests
+  SRCS ${MOTIF_EVAL_TEST_SRCS} eval/detector_test.cpp
+  DEPS motif_eval motif_train)
 
-set(MOTIF_SWEEP_TEST_SRCS train/robot_subsets_test.cpp train/sweep_config_test.cpp)
+set(MOTIF_SWEEP_TEST_SRCS sweep/robot_subsets_test.cpp sweep/sweep_config_test.cpp)
 set_source_files_properties(${MOTIF_SWEEP_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 motif_test(sweep_tests
-  SRCS ${MOTIF_SWEEP_TEST_SRCS} train/sweep_test.cpp
-  DEPS motif_train)
+  SRCS ${MOTIF_SWEEP_TEST_SRCS} sweep/sweep_test.cpp
+  DEPS motif_sweep)
+
+motif_test(bench_tests
+  SRCS bench/step_flops_test.cpp bench/bench_config_test.cpp bench/bench_cli_test.cpp
+  DEPS motif_bench motif_data nlohmann_json::nlohmann_json)
+
+# configs/: every shipped YAML through the loader of its kind (run, model preset, sweep, bench).
+motif_test(configs_tests
+  SRCS configs/shipped_configs_test.cpp
+  DEPS motif_sweep motif_bench)
+
+motif_test(cli_tests
+  SRCS cli/model_cli_test.cpp cli/data_cli_test.cpp cli/lora_cli_test.cpp cli/detector_cli_test.cpp
+       cli/demo_pipeline_test.cpp cli/install_test.cpp
+  DEPS motif_eval motif_train motif_data motif_lora nlohmann_json::nlohmann_json)

@@ -3,8 +3,8 @@
 #include <torch/torch.h>
 
 #include "common/error.h"
-#include "data/image_preprocess.h"
-#include "data/pixel_values.h"
+#include "processor/image_preprocess.h"
+#include "processor/pixel_values.h"
 
 namespace motif::train {
 
@@ -12,17 +12,6 @@ at::Tensor model_pixel_values(const cv::Mat& image, int64_t size) {
   cv::Mat img = image;
   if (img.rows != size || img.cols != size) img = data::preprocess_u8(img, static_cast<int>(size));
   return data::pixel_values(img);
-}
-
-PromptSettings prompt_settings(const std::string& system_name, const std::string& question_name,
-                               const std::string& loss_name) {
-  PromptSettings s;
-  s.system = data::system_prompt(system_name == "curious_human" ? data::SystemPrompt::kCuriousHuman
-                                                                : data::SystemPrompt::kCuriousUser);
-  s.question = question_name == "fixture" ? data::QuestionTemplate::kFixturePlaceholder
-                                          : data::QuestionTemplate::kMotif;
-  s.loss = loss_name == "llava" ? LossMode::kLlava : LossMode::kAnswer;
-  return s;
 }
 
 BatchBuilder::BatchBuilder(std::shared_ptr<data::Tokenizer> tokenizer, const model::LlavaConfig& config,

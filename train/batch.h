@@ -9,10 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "data/prompt.h"
-#include "data/tokenizer.h"
 #include "model/config.h"
 #include "model/llava.h"
+#include "processor/prompt.h"
+#include "processor/tokenizer.h"
+#include "train/train_config.h"
 
 namespace motif::train {
 
@@ -24,12 +25,10 @@ struct Example {
   at::Tensor vision_features;  // [T, Dv] cached tower features of `image` (undefined: run the tower)
 };
 
-enum class LossMode { kAnswer, kLlava };
-
 struct PromptSettings {
   std::string system;  // full system prompt text
   data::QuestionTemplate question = data::QuestionTemplate::kMotif;
-  LossMode loss = LossMode::kAnswer;
+  LossMode loss = LossMode::kAnswer;  // which positions the labels supervise
 };
 
 struct Batch {
@@ -65,8 +64,5 @@ class BatchBuilder {
 // pixel_values [3, S, S] of an RGB uint8 image at the model's image size S (resized when needed):
 // what BatchBuilder feeds the tower, and what `motif cache-features` caches the features of.
 at::Tensor model_pixel_values(const cv::Mat& image, int64_t size);
-
-PromptSettings prompt_settings(const std::string& system_name, const std::string& question_name,
-                               const std::string& loss_name);
 
 }  // namespace motif::train

@@ -6,9 +6,11 @@
 #include <cstdint>
 #include <string>
 
+#include "train/train_config.h"
+
 namespace motif::train {
 
 int64_t warmup_steps(double warmup_ratio, int64_t total_steps);
-double lr_multiplier(const std::string& schedule, int64_t step, int64_t total_steps, double warmup_ratio);
+double lr_multiplier(ScheduleKind schedule, int64_t step, int64_t total_steps, double warmup_ratio);
 
 }  // namespace motif::train

@@ -2,15 +2,16 @@
 
 #include <torch/torch.h>
 
-#include "common/blas_gemm.h"
 #include "common/error.h"
+#include "common/install_paths.h"
 #include "common/log.h"
-#include "common/runtime.h"
+#include "kernels/blas_gemm.h"
+#include "kernels/threads.h"
 #include "lora/adapter_io.h"
 #include "lora/inject.h"
-#include "model/checkpoint.h"
 #include "model/linear.h"
-#include "model/safetensors.h"
+#include "weights/checkpoint.h"
+#include "weights/safetensors.h"
 
 #include <filesystem>
 #include <mutex>
@@ -19,13 +20,14 @@
 namespace motif::train {
 
 Session open_session(const TrainConfig& cfg, const std::string& adapter_dir) {
+  configure_threads(static_cast<int>(cfg.train.threads), cfg.train.bf16);  // --threads still wins
   Session s;
   s.config = cfg;
   model::ModelSpec spec;
   spec.weights = cfg.model.weights;
   spec.config = !cfg.model.config.empty() ? cfg.model.config : cfg.model.preset;
   spec.vision = cfg.model.vision;
-  spec.dtype = cfg.model.dtype == "bf16" ? at::kBFloat16 : at::kFloat;
+  spec.dtype = cfg.model.dtype == WeightsDtype::kBF16 ? at::kBFloat16 : at::kFloat;
   if (!spec.weights.empty()) {
     auto loaded = model::load_model(spec);
     s.model_config = loaded.config;
@@ -40,21 +42,16 @@ Session open_session(const TrainConfig& cfg, const std::string& adapter_dir) {
   if (!adapter_dir.empty()) {
     s.adapter = lora::load_adapter(adapter_dir, s.model);
   } else if (cfg.lora.enabled) {
-    lora::LoraConfig lc;
-    lc.r = cfg.lora.r;
-    lc.lora_alpha = cfg.lora.alpha;
-    lc.lora_dropout = cfg.lora.dropout;
-    lc.use_rslora = cfg.lora.use_rslora;
-    lc.target_modules = cfg.lora.target_modules;
-    if (lc.target_modules.empty()) lc.target_regex = cfg.lora.target_regex;
+    lora::LoraConfig lc = cfg.lora;
+    if (!lc.target_modules.empty()) lc.target_regex.clear();  // the list form wins
     lc.base_model_name_or_path = cfg.model.weights.empty() ? s.model_config.name : cfg.model.weights;
     lc.validate(cfg.source_file + ": lora");
     s.adapter = lora::inject_lora(s.model, lc, cfg.train.seed);
   }
-  s.tokenizer = data::Tokenizer::load(cfg.tokenizer);
+  s.tokenizer = data::Tokenizer::load(resolve_shipped(cfg.tokenizer));
   s.builder = std::make_unique<BatchBuilder>(
       s.tokenizer, s.model_config,
-      prompt_settings(cfg.data.system_prompt, cfg.data.question, cfg.train.loss));
+      PromptSettings{data::system_prompt(cfg.data.system_prompt), cfg.data.question, cfg.train.loss});
   return s;
 }
 
@@ -132,7 +129,6 @@ Session open_run(const std::string& run_dir, bool best) {
     throw DataError(fmt::format("{}: no adapter (adapter_config.json) — has the run finished?", adapter_dir));
   }
   config.lora.enabled = has_adapter;
-  configure_threads(static_cast<int>(config.train.threads), config.train.bf16);
   Session s = open_session(config, has_adapter ? adapter_dir : "");
   // The best step's fully trained base tensors when it saved them (else the final ones).
   const auto best_trained = run_dir + "/best/trainable.safetensors";

@@ -8,9 +8,9 @@
 #include <utility>
 #include <vector>
 
-#include "data/tokenizer.h"
 #include "lora/adapter.h"
 #include "model/llava.h"
+#include "processor/tokenizer.h"
 #include "train/batch.h"
 #include "train/train_config.h"
 

@@ -17,37 +17,20 @@ void TrainConfig::validate() const {
   };
   need(!model.preset.empty() || !model.config.empty() || !model.weights.empty(), "model",
        "give model.preset, model.config or model.weights");
-  need(model.dtype == "f32" || model.dtype == "bf16", "model.dtype", "expected f32 or bf16");
   need(!tokenizer.empty(), "tokenizer", "path of a SentencePiece tokenizer.model is required");
   need(lora.r > 0, "lora.r", "must be positive");
-  need(lora.dropout >= 0 && lora.dropout < 1, "lora.dropout", "must be in [0, 1)");
+  need(lora.lora_dropout >= 0 && lora.lora_dropout < 1, "lora.dropout", "must be in [0, 1)");
   need(optim.lr > 0 && optim.projector_lr >= 0, "optim.lr", "learning rates must be positive");
   need(optim.weight_decay >= 0, "optim.weight_decay", "must be >= 0");
-  need(schedule.name == "cosine" || schedule.name == "constant", "schedule.name",
-       "expected cosine or constant");
   need(schedule.warmup_ratio >= 0 && schedule.warmup_ratio < 1, "schedule.warmup_ratio", "must be in [0, 1)");
-  need(data.system_prompt == "curious_user" || data.system_prompt == "curious_human",
-       "data.system_prompt", "expected curious_user or curious_human");
-  need(data.question == "motif" || data.question == "fixture", "data.question", "expected motif or fixture");
-  need(train.batch_mode == "pairs" || train.batch_mode == "groups", "train.batch_mode", "expected pairs or groups");
-  need(train.batch_mode == "pairs" || train.loss == "answer", "train.batch_mode",
+  need(train.batch_mode == BatchMode::kPairs || train.loss == LossMode::kAnswer, "train.batch_mode",
        "groups train the answer loss only (set train.loss: answer)");
-  need(data.use_feature_cache == "auto" || data.use_feature_cache == "off" || data.use_feature_cache == "require",
-       "data.use_feature_cache", "expected auto, off or require");
   need(train.batch_size > 0, "train.batch_size", "must be positive");
   need(train.grad_accum > 0, "train.grad_accum", "must be positive");
   need(train.epochs > 0 || train.max_steps > 0, "train.epochs", "give epochs > 0 or max_steps > 0");
-  need(train.loss == "answer" || train.loss == "llava", "train.loss", "expected answer or llava");
   need(train.positive_weight > 0, "train.positive_weight", "must be positive");
-  need(train.positive_weight == 1.0 || train.loss == "answer", "train.positive_weight",
+  need(train.positive_weight == 1.0 || train.loss == LossMode::kAnswer, "train.positive_weight",
        "only applies to the answer loss");
-  need(eval.metric == "f1" || eval.metric == "precision" || eval.metric == "recall" || eval.metric == "accuracy",
-       "eval.metric", "expected f1, precision, recall or accuracy");
-  need(bench.batch > 0 && bench.groups > 0 && bench.group > 0, "bench", "batch, groups and group must be positive");
-  need(bench.prefix_tokens >= 2 && bench.continuation_tokens >= 1, "bench",
-       "prefix_tokens >= 2 and continuation_tokens >= 1");
-  need(bench.steps > 0 && bench.warmup >= 0, "bench.steps", "steps > 0, warmup >= 0");
-  need(bench.peak_seconds > 0, "bench.peak_seconds", "must be > 0");
   need(checkpoint.keep_last >= 1, "checkpoint.keep_last", "must be >= 1");
   need(lora.enabled || trainable.projector || trainable.vision_tower || trainable.language_model,
        "trainable", "nothing would train");
@@ -64,7 +47,7 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
     r.get("weights", c.model.weights);
     r.get("vision", c.model.vision);
     r.get("init_seed", c.model.init_seed);
-    r.get("dtype", c.model.dtype);
+    r.get_enum("dtype", c.model.dtype, kWeightsDtypes);
     r.reject_unknown();
   }
   top.get("tokenizer", c.tokenizer);
@@ -72,8 +55,8 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
     YamlReader r(n, file, "lora.");
     r.get("enabled", c.lora.enabled);
     r.get("r", c.lora.r);
-    r.get("alpha", c.lora.alpha);
-    r.get("dropout", c.lora.dropout);
+    r.get("alpha", c.lora.lora_alpha);
+    r.get("dropout", c.lora.lora_dropout);
     r.get("use_rslora", c.lora.use_rslora);
     r.get("target_modules", c.lora.target_modules);
     r.get("target_regex", c.lora.target_regex);
@@ -99,7 +82,7 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
   }
   if (auto n = top.child("schedule")) {
     YamlReader r(n, file, "schedule.");
-    r.get("name", c.schedule.name);
+    r.get_enum("name", c.schedule.name, kScheduleKinds);
     r.get("warmup_ratio", c.schedule.warmup_ratio);
     r.reject_unknown();
   }
@@ -109,14 +92,14 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
     r.get("train_split", c.data.train_split);
     r.get("val_split", c.data.val_split);
     r.get("shuffle_buffer", c.data.shuffle_buffer);
-    r.get("system_prompt", c.data.system_prompt);
-    r.get("question", c.data.question);
-    r.get("use_feature_cache", c.data.use_feature_cache);
+    r.get_enum("system_prompt", c.data.system_prompt, data::kSystemPrompts);
+    r.get_enum("question", c.data.question, data::kQuestionTemplates);
+    r.get_enum("use_feature_cache", c.data.use_feature_cache, data::kFeatureCacheUses);
     r.reject_unknown();
   }
   if (auto n = top.child("train")) {
     YamlReader r(n, file, "train.");
-    r.get("batch_mode", c.train.batch_mode);
+    r.get_enum("batch_mode", c.train.batch_mode, kBatchModes);
     r.get("batch_size", c.train.batch_size);
     r.get("grad_accum", c.train.grad_accum);
     r.get("epochs", c.train.epochs);
@@ -125,7 +108,7 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
     r.get("threads", c.train.threads);
     r.get("bf16", c.train.bf16);
     r.get("gradient_checkpointing", c.train.gradient_checkpointing);
-    r.get("loss", c.train.loss);
+    r.get_enum("loss", c.train.loss, kLossModes);
     r.get("positive_weight", c.train.positive_weight);
     r.get("log_every", c.train.log_every);
     r.reject_unknown();
@@ -134,7 +117,7 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
     YamlReader r(n, file, "eval.");
     r.get("every_steps", c.eval.every_steps);
     r.get("split", c.eval.split);
-    r.get("metric", c.eval.metric);
+    r.get_enum("metric", c.eval.metric, kEvalMetrics);
     r.get("max_items", c.eval.max_items);
     r.get("batch_size", c.eval.batch_size);
     r.get("shared_prefix", c.eval.shared_prefix);
@@ -146,18 +129,7 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
     r.get("keep_last", c.checkpoint.keep_last);
     r.reject_unknown();
   }
-  if (auto n = top.child("bench")) {
-    YamlReader r(n, file, "bench.");
-    r.get("batch", c.bench.batch);
-    r.get("groups", c.bench.groups);
-    r.get("group", c.bench.group);
-    r.get("prefix_tokens", c.bench.prefix_tokens);
-    r.get("continuation_tokens", c.bench.continuation_tokens);
-    r.get("steps", c.bench.steps);
-    r.get("warmup", c.bench.warmup);
-    r.get("peak_seconds", c.bench.peak_seconds);
-    r.reject_unknown();
-  }
+  top.child("bench");  // `motif bench`'s settings (bench/bench_config.h), not the run's
   if (auto n = top.child("output")) {
     YamlReader r(n, file, "output.");
     r.get("dir", c.output_dir);
@@ -169,14 +141,7 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
 }
 
 TrainConfig load_train_config(const std::string& path, const std::vector<std::string>& overrides) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(fmt::format("{}: cannot open training config", path));
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(fmt::format("{}:{}:{}: {}", path, e.mark.line + 1, e.mark.column + 1, e.msg));
-  }
+  YAML::Node root = load_yaml_file(path, "training config");
   if (!root.IsMap()) root = YAML::Node(YAML::NodeType::Map);
   for (const auto& o : overrides) apply_yaml_override(root, o);
   return train_config_from_yaml(root, path);
@@ -189,11 +154,11 @@ std::string to_yaml(const TrainConfig& c) {
     << c.model.preset << YAML::Key << "config" << YAML::Value << c.model.config << YAML::Key << "weights"
     << YAML::Value << c.model.weights << YAML::Key << "vision" << YAML::Value << c.model.vision
     << YAML::Key << "init_seed" << YAML::Value << c.model.init_seed << YAML::Key << "dtype"
-    << YAML::Value << c.model.dtype << YAML::EndMap;
+    << YAML::Value << enum_name(c.model.dtype, kWeightsDtypes) << YAML::EndMap;
   e << YAML::Key << "tokenizer" << YAML::Value << c.tokenizer;
   e << YAML::Key << "lora" << YAML::Value << YAML::BeginMap << YAML::Key << "enabled" << YAML::Value
     << c.lora.enabled << YAML::Key << "r" << YAML::Value << c.lora.r << YAML::Key << "alpha" << YAML::Value
-    << c.lora.alpha << YAML::Key << "dropout" << YAML::Value << c.lora.dropout << YAML::Key << "use_rslora"
+    << c.lora.lora_alpha << YAML::Key << "dropout" << YAML::Value << c.lora.lora_dropout << YAML::Key << "use_rslora"
     << YAML::Value << c.lora.use_rslora << YAML::Key << "target_modules" << YAML::Value << YAML::Flow
     << c.lora.target_modules << YAML::Key << "target_regex" << YAML::Value << c.lora.target_regex
     << YAML::EndMap;
@@ -206,36 +171,31 @@ std::string to_yaml(const TrainConfig& c) {
     << YAML::Key << "beta2" << YAML::Value << c.optim.beta2 << YAML::Key << "eps" << YAML::Value << c.optim.eps
     << YAML::Key << "max_grad_norm" << YAML::Value << c.optim.max_grad_norm << YAML::EndMap;
   e << YAML::Key << "schedule" << YAML::Value << YAML::BeginMap << YAML::Key << "name" << YAML::Value
-    << c.schedule.name << YAML::Key << "warmup_ratio" << YAML::Value << c.schedule.warmup_ratio << YAML::EndMap;
+    << enum_name(c.schedule.name, kScheduleKinds) << YAML::Key << "warmup_ratio" << YAML::Value << c.schedule.warmup_ratio << YAML::EndMap;
   e << YAML::Key << "data" << YAML::Value << YAML::BeginMap << YAML::Key << "shards" << YAML::Value
     << c.data.shards << YAML::Key << "train_split" << YAML::Value << c.data.train_split << YAML::Key
     << "val_split" << YAML::Value << c.data.val_split << YAML::Key << "shuffle_buffer" << YAML::Value
-    << c.data.shuffle_buffer << YAML::Key << "system_prompt" << YAML::Value << c.data.system_prompt
-    << YAML::Key << "question" << YAML::Value << c.data.question << YAML::Key << "use_feature_cache"
-    << YAML::Value << c.data.use_feature_cache << YAML::EndMap;
+    << c.data.shuffle_buffer << YAML::Key << "system_prompt" << YAML::Value
+    << enum_name(c.data.system_prompt, data::kSystemPrompts) << YAML::Key << "question" << YAML::Value
+    << enum_name(c.data.question, data::kQuestionTemplates) << YAML::Key << "use_feature_cache" << YAML::Value
+    << enum_name(c.data.use_feature_cache, data::kFeatureCacheUses) << YAML::EndMap;
   e << YAML::Key << "train" << YAML::Value << YAML::BeginMap << YAML::Key << "batch_mode" << YAML::Value
-    << c.train.batch_mode << YAML::Key << "batch_size" << YAML::Value
+    << enum_name(c.train.batch_mode, kBatchModes) << YAML::Key << "batch_size" << YAML::Value
     << c.train.batch_size << YAML::Key << "grad_accum" << YAML::Value << c.train.grad_accum << YAML::Key
     << "epochs" << YAML::Value << c.train.epochs << YAML::Key << "max_steps" << YAML::Value << c.train.max_steps
     << YAML::Key << "seed" << YAML::Value << c.train.seed << YAML::Key << "threads" << YAML::Value
     << c.train.threads << YAML::Key << "bf16" << YAML::Value << c.train.bf16 << YAML::Key
     << "gradient_checkpointing" << YAML::Value << c.train.gradient_checkpointing << YAML::Key << "loss"
-    << YAML::Value << c.train.loss << YAML::Key << "positive_weight" << YAML::Value << c.train.positive_weight << YAML::Key << "log_every" << YAML::Value << c.train.log_every
+    << YAML::Value << enum_name(c.train.loss, kLossModes) << YAML::Key << "positive_weight" << YAML::Value << c.train.positive_weight << YAML::Key << "log_every" << YAML::Value << c.train.log_every
     << YAML::EndMap;
   e << YAML::Key << "eval" << YAML::Value << YAML::BeginMap << YAML::Key << "every_steps" << YAML::Value
     << c.eval.every_steps << YAML::Key << "split" << YAML::Value << c.eval.split << YAML::Key << "metric"
-    << YAML::Value << c.eval.metric << YAML::Key << "max_items" << YAML::Value << c.eval.max_items
+    << YAML::Value << enum_name(c.eval.metric, kEvalMetrics) << YAML::Key << "max_items" << YAML::Value << c.eval.max_items
     << YAML::Key << "batch_size" << YAML::Value << c.eval.batch_size << YAML::Key << "shared_prefix"
     << YAML::Value << c.eval.shared_prefix << YAML::EndMap;
   e << YAML::Key << "checkpoint" << YAML::Value << YAML::BeginMap << YAML::Key << "every_steps" << YAML::Value
     << c.checkpoint.every_steps << YAML::Key << "keep_last" << YAML::Value << c.checkpoint.keep_last
     << YAML::EndMap;
-  e << YAML::Key << "bench" << YAML::Value << YAML::BeginMap << YAML::Key << "batch" << YAML::Value
-    << c.bench.batch << YAML::Key << "groups" << YAML::Value << c.bench.groups << YAML::Key << "group"
-    << YAML::Value << c.bench.group << YAML::Key << "prefix_tokens" << YAML::Value << c.bench.prefix_tokens
-    << YAML::Key << "continuation_tokens" << YAML::Value << c.bench.continuation_tokens << YAML::Key << "steps"
-    << YAML::Value << c.bench.steps << YAML::Key << "warmup" << YAML::Value << c.bench.warmup << YAML::Key << "peak_seconds"
-    << YAML::Value << c.bench.peak_seconds << YAML::EndMap;
   e << YAML::Key << "output" << YAML::Value << YAML::BeginMap << YAML::Key << "dir" << YAML::Value
     << c.output_dir << YAML::EndMap;
   e << YAML::EndMap;

@@ -7,11 +7,34 @@
 #include <string>
 #include <vector>
 
+#include "common/enum_names.h"
+#include "data/pair_stream.h"
+#include "lora/lora_config.h"
+#include "processor/prompt.h"
+
 namespace YAML {
 class Node;
 }
 
 namespace motif::train {
+
+// Every choice a config spells as a word, parsed once into these (common/enum_names.h).
+enum class WeightsDtype { kF32, kBF16 };
+inline constexpr EnumName<WeightsDtype> kWeightsDtypes[] = {{"f32", WeightsDtype::kF32}, {"bf16", WeightsDtype::kBF16}};
+enum class ScheduleKind { kCosine, kConstant };
+inline constexpr EnumName<ScheduleKind> kScheduleKinds[] = {{"cosine", ScheduleKind::kCosine},
+                                                            {"constant", ScheduleKind::kConstant}};
+enum class BatchMode { kPairs, kGroups };
+inline constexpr EnumName<BatchMode> kBatchModes[] = {{"pairs", BatchMode::kPairs}, {"groups", BatchMode::kGroups}};
+// answer: cross-entropy on the answer digit at the position predicting it (MotIF); llava: LLaVA's
+// shifted mean over "▁", the digit and "</s>".
+enum class LossMode { kAnswer, kLlava };
+inline constexpr EnumName<LossMode> kLossModes[] = {{"answer", LossMode::kAnswer}, {"llava", LossMode::kLlava}};
+enum class EvalMetric { kF1, kPrecision, kRecall, kAccuracy };
+inline constexpr EnumName<EvalMetric> kEvalMetrics[] = {{"f1", EvalMetric::kF1},
+                                                        {"precision", EvalMetric::kPrecision},
+                                                        {"recall", EvalMetric::kRecall},
+                                                        {"accuracy", EvalMetric::kAccuracy}};
 
 struct ModelSection {
   std::string preset;        // configs/<preset>.yaml, or
@@ -19,17 +42,18 @@ struct ModelSection {
   std::string weights;       // checkpoint; empty: random init from init_seed (generated model)
   std::string vision;        // separate CLIP checkpoint
   int64_t init_seed = 0;
-  std::string dtype = "f32";  // frozen weights in memory: f32 or bf16
+  WeightsDtype dtype = WeightsDtype::kF32;  // frozen weights in memory
 };
 
-struct LoraSection {
+// The adapter a fresh run injects (PEFT's LoraConfig; target_modules empty: target_regex), and
+// whether there is one. Defaults: r 8, alpha 16, dropout 0.05 on the LLaVA-1.5 recipe's targets.
+struct LoraSection : lora::LoraConfig {
+  LoraSection() {
+    lora_alpha = 16;
+    lora_dropout = 0.05;
+    target_regex = lora::kDefaultTargetRegex;
+  }
   bool enabled = true;
-  int64_t r = 8;
-  double alpha = 16;
-  double dropout = 0.05;
-  bool use_rslora = false;
-  std::vector<std::string> target_modules;  // PEFT list semantics; empty: use target_regex
-  std::string target_regex = R"(.*language_model.*\.(q_proj|k_proj|v_proj|o_proj|gate_proj|up_proj|down_proj))";
 };
 
 struct TrainableSection {
@@ -47,7 +71,7 @@ struct OptimSection {
 };
 
 struct ScheduleSection {
-  std::string name = "cosine";  // cosine | constant
+  ScheduleKind name = ScheduleKind::kCosine;
   double warmup_ratio = 0.03;
 };
 
@@ -56,16 +80,16 @@ struct DataSection {
   std::string train_split = "train";
   std::string val_split = "val";
   int64_t shuffle_buffer = 1024;
-  std::string system_prompt = "curious_user";  // curious_user | curious_human
-  std::string question = "motif";              // motif | fixture
+  data::SystemPrompt system_prompt = data::SystemPrompt::kCuriousUser;
+  data::QuestionTemplate question = data::QuestionTemplate::kMotif;
   // Cached vision features (motif cache-features): auto = use them when every shard has a cache of
-  // this session's vision weights, off = always run the tower, require = error without a cache.
-  std::string use_feature_cache = "auto";
+  // the session's vision weights, off = always run the tower, require = error without a cache.
+  data::FeatureCacheUse use_feature_cache = data::FeatureCacheUse::kAuto;
 };
 
 struct TrainSection {
-  std::string batch_mode = "pairs";  // pairs: shuffled pairs; groups: one demo's prompts share
-                                     // their image + prefix (model/shared_prefix.h)
+  BatchMode batch_mode = BatchMode::kPairs;  // pairs: shuffled pairs; groups: one demo's prompts
+                                            // share their image + prefix (model/shared_prefix.h)
   int64_t batch_size = 8;       // pairs (or groups) per optimizer step (before accumulation)
   int64_t grad_accum = 1;
   int64_t epochs = 1;
@@ -74,7 +98,7 @@ struct TrainSection {
   int64_t threads = 0;          // 0: all cores
   bool bf16 = false;            // frozen weights cast to bf16 (oneDNN GEMMs); trainables stay fp32
   bool gradient_checkpointing = false;
-  std::string loss = "answer";  // answer: CE on the digit; llava: "▁", digit, </s>
+  LossMode loss = LossMode::kAnswer;
   double positive_weight = 1.0; // answer loss weight of positive pairs (1: MotIF's plain mean)
   int64_t log_every = 10;
 };
@@ -82,22 +106,10 @@ struct TrainSection {
 struct EvalSection {
   int64_t every_steps = 0;      // 0: at the end of each epoch only
   std::string split = "val";
-  std::string metric = "f1";    // f1 | precision | recall | accuracy: keeps the best checkpoint
+  EvalMetric metric = EvalMetric::kF1;  // keeps the best checkpoint
   int64_t max_items = 0;        // 0: all
   int64_t batch_size = 32;
   bool shared_prefix = true;    // score each demo's pairs as one shared-prefix group (same scores)
-};
-
-// `motif bench` (configs/bench/*.yaml): synthetic prompts of fixed shape; ignored by training.
-struct BenchSection {
-  int64_t batch = 8;                 // plain mode: prompts per step, each with its own image
-  int64_t groups = 1;                // group mode: images per step, `group` prompts each
-  int64_t group = 11;                // prompts per image (1 positive + 10 negatives)
-  int64_t prefix_tokens = 24;        // text tokens a group's prompts share (system, question start)
-  int64_t continuation_tokens = 36;  // text tokens per prompt after the shared part
-  int64_t steps = 10;                // measured steps
-  int64_t warmup = 2;                // steps run before measuring
-  double peak_seconds = 0.6;         // GEMM peak: timed window per matrix size (fp32 and bf16)
 };
 
 struct CheckpointSection {
@@ -117,7 +129,6 @@ struct TrainConfig {
   TrainSection train;
   EvalSection eval;
   CheckpointSection checkpoint;
-  BenchSection bench;
   std::string output_dir = "runs/default";
 
   void validate() const;

@@ -5,7 +5,7 @@
 #   data.manifests  its annotation files; an entry's own "split" wins, else the file's `split:`
 #                   (default train). The sweep needs train, val and test demos: give the val/test
 #                   lists as their own files with `split: val` / `split: test` if the entries carry none.
-#   run.config      weights at checkpoints/llava-v1.5-7b (scripts/convert_llava_1.5_7b.md) and the
+#   run.config      weights at checkpoints/llava-v1.5-7b (docs/convert-llava-1.5-7b.md) and the
 #                   tokenizer at checkpoints/llama-tokenizer/tokenizer.model
 # Cells: human only, robot only with 20/50/100 robot demos, human + robot with 20/50/100. The robot
 # subsets are nested prefixes of one seeded order of the robot training demos (subset_seed), the

@@ -6,7 +6,7 @@
 # prompts of 60 shared + 90 own text tokens (as medium-336). The full model's step is about the
 # vision tower's time plus 8× the rest.
 model: {config: configs/models/bench-7b-4layers.yaml, init_seed: 0}
-tokenizer: tests/fixtures/hf-tiny/tokenizer/tokenizer.model
+tokenizer: configs/tokenizers/tiny-512.model
 lora: {r: 128, alpha: 256, dropout: 0.05,
        target_regex: '.*language_model.*\.(q_proj|k_proj|v_proj|o_proj|gate_proj|up_proj|down_proj)'}
 trainable: {projector: true, vision_tower: false, language_model: false}

@@ -4,7 +4,7 @@
 # prompts (system prompt, question start) + 90 per prompt (motion description, question end).
 # Plain mode (--group 0): 8 prompts, one image each. Group mode (default): one image, 11 prompts.
 model: {preset: bench-medium-336, init_seed: 0}
-tokenizer: tests/fixtures/hf-tiny/tokenizer/tokenizer.model
+tokenizer: configs/tokenizers/tiny-512.model
 lora: {r: 8, alpha: 16, dropout: 0.0,
        # The LLM's q,k,v,o,gate,up,down only: a PEFT list would also hit CLIP's q/k/v_proj.
        target_regex: '.*language_model.*\.(q_proj|k_proj|v_proj|o_proj|gate_proj|up_proj|down_proj)'}

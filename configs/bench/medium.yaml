@@ -5,7 +5,7 @@
 # Plain mode (--group 0): 8 prompts of 60 text tokens, one image each. Group mode (default):
 # one image with 11 prompts; 24 text tokens shared (system prompt, question start), 36 per prompt.
 model: {preset: bench-medium, init_seed: 0}
-tokenizer: tests/fixtures/hf-tiny/tokenizer/tokenizer.model
+tokenizer: configs/tokenizers/tiny-512.model
 lora: {r: 8, alpha: 16, dropout: 0.0,
        # The LLM's q,k,v,o,gate,up,down only: a PEFT list would also hit CLIP's q/k/v_proj.
        target_regex: '.*language_model.*\.(q_proj|k_proj|v_proj|o_proj|gate_proj|up_proj|down_proj)'}

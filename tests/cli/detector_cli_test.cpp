@@ -15,10 +15,10 @@
 #include <vector>
 
 #include "data/demo_folder.h"
-#include "data/image_preprocess.h"
 #include "data/representation.h"
+#include "eval/detector.h"
+#include "processor/image_preprocess.h"
 #include "tests/support/test_support.h"
-#include "train/detector.h"
 #include "train/session.h"
 
 namespace motif::train {

@@ -10,11 +10,11 @@
 #include <filesystem>
 
 #include "common/atomic_file.h"
-#include "data/image_preprocess.h"
-#include "data/pixel_values.h"
-#include "data/tokenizer.h"
-#include "model/checkpoint.h"
+#include "processor/image_preprocess.h"
+#include "processor/pixel_values.h"
+#include "processor/tokenizer.h"
 #include "tests/support/test_support.h"
+#include "weights/checkpoint.h"
 
 namespace motif::data {
 namespace {

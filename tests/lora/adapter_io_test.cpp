@@ -14,7 +14,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "lora/inject.h"
-#include "tests/lora/lora_test_util.h"
+#include "tests/support/tiny_llava.h"
 
 namespace motif::lora {
 namespace {

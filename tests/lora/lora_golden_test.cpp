@@ -5,10 +5,10 @@
 #include <gmock/gmock.h>
 #include <torch/torch.h>
 
-#include "common/kernels.h"
+#include "kernels/fused_or_reference.h"
 #include "lora/adapter_io.h"
 #include "lora/inject.h"
-#include "tests/lora/lora_test_util.h"
+#include "tests/support/tiny_llava.h"
 
 namespace motif::lora {
 namespace {

@@ -6,10 +6,10 @@
 
 #include "model/config.h"
 #include "model/llava.h"
-#include "model/safetensors.h"
-#include "model/tensor_source.h"
-#include "model/weight_loader.h"
 #include "tests/support/test_support.h"
+#include "weights/safetensors.h"
+#include "weights/tensor_source.h"
+#include "weights/weight_loader.h"
 
 namespace motif::model {
 namespace {

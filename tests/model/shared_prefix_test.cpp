@@ -7,13 +7,13 @@
 
 #include "common/error.h"
 #include "lora/inject.h"
-#include "model/checkpoint.h"
 #include "model/config.h"
 #include "model/llava.h"
 #include "model/shared_prefix.h"
-#include "model/tensor_source.h"
-#include "model/weight_loader.h"
 #include "tests/support/test_support.h"
+#include "weights/checkpoint.h"
+#include "weights/tensor_source.h"
+#include "weights/weight_loader.h"
 
 namespace motif::model {
 namespace {

@@ -63,6 +63,8 @@ std::string temp_dir(const std::string& tag) {
 
 std::string motif_binary() { return MOTIF_BINARY_PATH; }
 
+std::string build_dir() { return MOTIF_BUILD_DIR; }
+
 int run_command(const std::string& command, std::string* output) {
   const std::string full = command + " 2>&1";
   FILE* pipe = ::popen(full.c_str(), "r");

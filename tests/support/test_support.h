@@ -24,6 +24,9 @@ std::string read_file(const std::string& path);
 // Path of the built motif binary.
 std::string motif_binary();
 
+// The CMake build directory the tests were built in (for `cmake --install`).
+std::string build_dir();
+
 // Runs a shell command, returns its exit code; stdout+stderr captured into *output if given.
 int run_command(const std::string& command, std::string* output = nullptr);
 

@@ -1,4 +1,4 @@
-// The frozen-tower feature cache (`motif cache-features`, data/SHARDS.md): cached features equal
+// The frozen-tower feature cache (`motif cache-features`, docs/shards.md): cached features equal
 // the tower's (f32 exactly, bf16 = the f32 features rounded to bf16), loss, gradients and eval P(1)
 // with the cache equal those without it, a cache of other vision weights is a "stale feature cache"
 // error, schema v1 shards still load, a truncated or corrupt features dataset is an error naming
@@ -24,15 +24,14 @@
 #include "data/pair_stream.h"
 #include "data/shard_features.h"
 #include "data/shard_reader.h"
+#include "eval/detector.h"
 #include "model/linear.h"
-#include "model/vision_hash.h"
 #include "tests/support/test_support.h"
 #include "train/batch.h"
-#include "train/cache_features.h"
-#include "train/detector.h"
 #include "train/feature_cache.h"
 #include "train/session.h"
 #include "train/train_config.h"
+#include "weights/vision_hash.h"
 
 namespace motif::train {
 namespace {
@@ -348,9 +347,9 @@ TEST_F(FeatureCacheTest, MissingOrPartialCacheFollowsThePolicy) {
   auto a = first_examples(dir, policy_of(s, data::FeatureCacheUse::kOff), 2);
   a[1].vision_features = at::zeros({s.model_config.image_tokens(), s.model_config.vision.hidden_size});
   EXPECT_THAT(error_of([&] { s.builder->build(a); }), HasSubstr("mixes examples"));
-  EXPECT_EQ(data::parse_feature_cache_use("require", "x"), data::FeatureCacheUse::kRequire);
-  EXPECT_THAT(error_of([&] { data::parse_feature_cache_use("on", "data.use_feature_cache"); }),
-              HasSubstr("data.use_feature_cache: 'on'"));
+  EXPECT_EQ(parse_enum("require", data::kFeatureCacheUses, "x"), data::FeatureCacheUse::kRequire);
+  EXPECT_THAT(error_of([&] { parse_enum("on", data::kFeatureCacheUses, "data.use_feature_cache"); }),
+              HasSubstr("data.use_feature_cache: expected auto, off or require, got \"on\""));
 }
 
 TEST_F(FeatureCacheTest, SchemaVersionOneStillLoadsAndNewerIsRejected) {

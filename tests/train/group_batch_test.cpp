@@ -5,10 +5,11 @@
 
 #include "common/error.h"
 #include "data/pair_stream.h"
+#include "eval/detector.h"
 #include "model/shared_prefix.h"
+#include "tests/support/synth_shards.h"
+#include "tests/support/tiny_session.h"
 #include "tests/support/test_support.h"
-#include "tests/train/synth_shards.h"
-#include "train/detector.h"
 #include "train/group_batch.h"
 #include "train/session.h"
 #include "train/train_config.h"
@@ -16,49 +17,9 @@
 namespace motif::train {
 namespace {
 
-Session tiny_session() {
-  auto config = load_train_config(test::repo_root() + "/configs/tiny.yaml",
-                                  {"tokenizer=" + test::fixture("hf-tiny/tokenizer/tokenizer.model"),
-                                   "data.shards=" + test::SynthShards::path(), "lora.dropout=0"});
-  auto s = open_session(config);
-  select_trainable(s);
-  {
-    at::NoGradGuard no_grad;  // non-zero LoRA B so every LoRA tensor gets a gradient
-    for (auto& [name, t] : s.trainable) {
-      if (name.find("lora_B") != std::string::npos) t.normal_(0.0, 0.05);
-    }
-  }
-  return s;
-}
-
-// The first n groups (demos) of the train split, as examples.
-std::vector<std::vector<Example>> first_groups(int n) {
-  data::PairStreamOptions o;
-  o.split = "train";
-  o.shuffle = false;
-  o.mode = data::StreamMode::kGroups;
-  data::PairStream stream(test::SynthShards::path(), o);
-  stream.start_epoch(0);
-  std::vector<std::vector<Example>> out;
-  while (static_cast<int>(out.size()) < n) {
-    auto g = stream.next_group();
-    if (!g) break;
-    auto& members = out.emplace_back();
-    for (const auto& p : g->pairs) {
-      members.push_back({g->image, p.task, p.motion, p.label, p.category, p.agent, p.split, p.demo_id, {}});
-    }
-  }
-  return out;
-}
-
-std::vector<at::Tensor> take_grads(Session& s) {
-  std::vector<at::Tensor> out;
-  for (auto& [name, t] : s.trainable) {
-    out.push_back(t.grad().defined() ? t.grad().clone() : at::Tensor());
-    if (t.grad().defined()) t.mutable_grad() = at::Tensor();
-  }
-  return out;
-}
+using test::first_groups;
+using test::take_grads;
+using test::tiny_session;
 
 TEST(GroupBatch, AnswerLossAndGradientsEqualThePairsPath) {
   ASSERT_FALSE(test::SynthShards::path().empty());

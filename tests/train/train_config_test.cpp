@@ -94,7 +94,7 @@ TEST_F(TrainConfigTest, SetOverridesAreApplied) {
   EXPECT_EQ(c.train.seed, 11u);
   EXPECT_EQ(c.checkpoint.every_steps, 4);
   EXPECT_DOUBLE_EQ(c.optim.lr, 0.5);
-  EXPECT_EQ(c.schedule.name, "constant");
+  EXPECT_EQ(c.schedule.name, ScheduleKind::kConstant);
   EXPECT_EQ(c.output_dir, "/tmp/x");
   // Untouched keys keep the file's values.
   EXPECT_EQ(c.train.batch_size, 8);

@@ -21,10 +21,10 @@
 #include <thread>
 #include <vector>
 
-#include "model/safetensors.h"
+#include "tests/support/synth_shards.h"
 #include "tests/support/test_support.h"
-#include "tests/train/synth_shards.h"
 #include "train/train_config.h"
+#include "weights/safetensors.h"
 
 namespace motif::train {
 namespace {

@@ -1,0 +1,5 @@
+# `motif bench`: training and scoring steps timed against the GEMM peak measured in the same run.
+motif_library(motif_bench
+  SRCS bench_config.cpp bench.cpp step_flops.cpp gemm_peak.cpp op_profile.cpp
+  DEPS motif_train motif_kernels motif_common)
+set_source_files_properties(step_flops.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

@@ -1,0 +1,113 @@
+// `motif forward --adapter DIR [--grads]` and `motif merge` against the PEFT goldens.
+#include <fmt/format.h>
+#include <gmock/gmock.h>
+#include <torch/torch.h>
+
+#include "tests/support/tiny_llava.h"
+
+namespace motif::lora {
+namespace {
+using test_util::real_rows;
+using ::testing::HasSubstr;
+
+struct CliLora : ::testing::Test {
+  std::string dir = test::temp_dir("cli_lora");
+  std::string adapter = test_util::peft_fixture_folder("cli_lora");
+  std::shared_ptr<model::SafetensorsFile> gold =
+      test_util::open_fixture("hf-tiny/golden_lora.safetensors");
+  at::Tensor mask =
+      test_util::open_fixture("hf-tiny/golden.safetensors")->tensor("merged_attention_mask");
+
+  std::string forward(const std::string& model, const std::string& extra, const std::string& out) {
+    return fmt::format("{} forward --model {} --inputs {} --out {} {}",
+                       test::motif_binary(),
+                       model,
+                       test::fixture("hf-tiny/inputs.safetensors"),
+                       out,
+                       extra);
+  }
+};
+
+TEST_F(CliLora, ForwardWithAdapterAndGradsMatchesPeft) {
+  std::string log;
+  const auto out_path = dir + "/out.safetensors";
+  ASSERT_EQ(
+      test::run_command(
+          forward(test::fixture("hf-tiny"), "--adapter " + adapter + " --grads", out_path), &log),
+      0)
+      << log;
+  auto out = model::SafetensorsFile::open(out_path);
+  EXPECT_TRUE(test::all_close("logits",
+                              real_rows(out->tensor("logits"), mask),
+                              real_rows(gold->tensor("logits"), mask),
+                              1e-4));
+  EXPECT_TRUE(test::rel_close("loss", out->tensor("loss"), gold->tensor("loss"), 1e-4));
+  size_t grads = 0;
+  for (const auto& [name, info] : gold->tensors()) {
+    if (name.rfind("grad.", 0) != 0)
+      continue;
+    ++grads;
+    ASSERT_TRUE(out->contains(name)) << name;
+    EXPECT_TRUE(test::rel_close(name, out->tensor(name), gold->tensor(name), 1e-4));
+  }
+  EXPECT_EQ(grads, 32u);
+  size_t ours = 0;
+  for (const auto& item : out->tensors()) ours += item.first.rfind("grad.", 0) == 0 ? 1 : 0;
+  EXPECT_EQ(ours, grads);
+}
+
+TEST_F(CliLora, GradsWithoutLabelsOrAdapterIsAnError) {
+  std::string log;
+  EXPECT_NE(
+      test::run_command(forward(test::fixture("hf-tiny"), "--grads", dir + "/x.safetensors"), &log),
+      0);
+  EXPECT_THAT(log, HasSubstr("--grads needs --adapter"));
+  // Inputs without labels.
+  auto in = test_util::open_fixture("hf-tiny/inputs.safetensors");
+  const auto no_labels = dir + "/no_labels.safetensors";
+  model::write_safetensors(no_labels,
+                           {{"input_ids", in->tensor("input_ids")},
+                            {"attention_mask", in->tensor("attention_mask")},
+                            {"pixel_values", in->tensor("pixel_values")}});
+  const auto cmd =
+      fmt::format("{} forward --model {} --inputs {} --out {}/y.safetensors --adapter {} --grads",
+                  test::motif_binary(),
+                  test::fixture("hf-tiny"),
+                  no_labels,
+                  dir,
+                  adapter);
+  EXPECT_NE(test::run_command(cmd, &log), 0);
+  EXPECT_THAT(log, HasSubstr("labels"));
+  EXPECT_THAT(log, HasSubstr(no_labels));
+}
+
+TEST_F(CliLora, MergeThenForwardEqualsAdapterForward) {
+  std::string log;
+  const auto merge = fmt::format("{} merge --model {} --adapter {} --out {}/merged",
+                                 test::motif_binary(),
+                                 test::fixture("hf-tiny"),
+                                 adapter,
+                                 dir);
+  ASSERT_EQ(test::run_command(merge, &log), 0) << log;
+  auto merged = model::SafetensorsFile::open(dir + "/merged/model.safetensors");
+  for (const auto& item : merged->tensors())
+    EXPECT_EQ(item.first.find("lora_"), std::string::npos) << item.first;
+  EXPECT_EQ(merged->tensors().size(), test_util::load_tiny()->named_parameters().size());
+  ASSERT_EQ(test::run_command(forward(dir + "/merged", "", dir + "/m.safetensors"), &log), 0)
+      << log;
+  auto out = model::SafetensorsFile::open(dir + "/m.safetensors");
+  EXPECT_TRUE(test::all_close("merged logits",
+                              real_rows(out->tensor("logits"), mask),
+                              real_rows(gold->tensor("logits"), mask),
+                              1e-4));
+  EXPECT_TRUE(test::rel_close("merged loss", out->tensor("loss"), gold->tensor("loss"), 1e-4));
+  // bf16 output stores BF16 tensors.
+  ASSERT_EQ(test::run_command(merge + "_bf16 --dtype bf16", &log), 0) << log;
+  EXPECT_EQ(model::SafetensorsFile::open(dir + "/merged_bf16/model.safetensors")
+                ->info("language_model.model.layers.0.self_attn.q_proj.weight")
+                .dtype,
+            "BF16");
+}
+
+}  // namespace
+}  // namespace motif::lora

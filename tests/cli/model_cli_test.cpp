@@ -1,0 +1,74 @@
+// The command-line surface other tools rely on: forward, convert, inspect.
+#include <gmock/gmock.h>
+#include <fmt/format.h>
+#include <torch/torch.h>
+
+#include <filesystem>
+
+#include "tests/support/test_support.h"
+#include "weights/safetensors.h"
+
+namespace motif {
+namespace {
+using ::testing::HasSubstr;
+
+at::Tensor real_rows(const at::Tensor& t, const at::Tensor& mask) { return t.index({mask.to(at::kBool)}); }
+
+void expect_forward_matches_golden(const std::string& model_arg) {
+  const auto dir = test::temp_dir("cli");
+  const auto out_path = dir + "/out.safetensors";
+  std::string log;
+  const auto cmd = fmt::format("{} forward --model {} --inputs {} --out {}", test::motif_binary(),
+                               model_arg, test::fixture("hf-tiny/inputs.safetensors"), out_path);
+  ASSERT_EQ(test::run_command(cmd, &log), 0) << log;
+  auto out = model::SafetensorsFile::open(out_path);
+  auto golden = model::SafetensorsFile::open(test::fixture("hf-tiny/golden.safetensors"));
+  const auto mask = golden->tensor("merged_attention_mask");
+  EXPECT_EQ(out->info("logits").dtype, "F32");
+  EXPECT_TRUE(test::all_close("logits", real_rows(out->tensor("logits"), mask),
+                              real_rows(golden->tensor("logits"), mask), 1e-4));
+  EXPECT_TRUE(test::all_close("image_features", out->tensor("image_features"),
+                              golden->tensor("image_features"), 1e-5));
+  EXPECT_TRUE(test::all_close("vision_selected_features", out->tensor("vision_selected_features"),
+                              golden->tensor("vision_selected_features"), 1e-5));
+  EXPECT_TRUE(test::rel_close("loss", out->tensor("loss"), golden->tensor("loss"), 1e-4));
+}
+
+TEST(Cli, ForwardOnFixtureFolderMatchesGolden) {
+  expect_forward_matches_golden(test::fixture("hf-tiny"));
+}
+
+TEST(Cli, ForwardWithExplicitConfigOnOriginalBin) {
+  expect_forward_matches_golden(test::fixture("hf-tiny/original-bin") + " --config " +
+                                test::fixture("hf-tiny/config.json"));
+}
+
+TEST(Cli, ConvertThenForwardMatchesGolden) {
+  const auto dir = test::temp_dir("cli");
+  std::string log;
+  const auto cmd = fmt::format("{} convert --in {} --config {} --out {}/converted --dtype f32",
+                               test::motif_binary(), test::fixture("hf-tiny/original-bin"),
+                               test::fixture("hf-tiny/config.json"), dir);
+  ASSERT_EQ(test::run_command(cmd, &log), 0) << log;
+  expect_forward_matches_golden(dir + "/converted");
+  // bf16 conversion stores BF16 tensors.
+  ASSERT_EQ(test::run_command(fmt::format("{} convert --in {} --out {}/bf16 --dtype bf16", test::motif_binary(),
+                                          test::fixture("hf-tiny"), dir), &log), 0) << log;
+  auto f = model::SafetensorsFile::open(dir + "/bf16/model.safetensors");
+  EXPECT_EQ(f->info("language_model.lm_head.weight").dtype, "BF16");
+}
+
+TEST(Cli, BadInputsGiveClearErrorsAndNonZeroExit) {
+  const auto dir = test::temp_dir("cli");
+  std::string log;
+  EXPECT_NE(test::run_command(fmt::format("{} forward --model {}/nope --inputs x --out y", test::motif_binary(), dir), &log), 0);
+  EXPECT_THAT(log, HasSubstr("nope"));
+  model::write_safetensors(dir + "/in.safetensors", {{"input_ids", torch::ones({1, 3}, torch::kLong)}});
+  EXPECT_NE(test::run_command(fmt::format("{} forward --model {} --inputs {}/in.safetensors --out {}/o.safetensors",
+                                          test::motif_binary(), test::fixture("hf-tiny"), dir, dir), &log), 0);
+  EXPECT_THAT(log, HasSubstr("missing tensor \"attention_mask\""));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/o.safetensors"));
+}
+
+}  // namespace
+}  // namespace motif

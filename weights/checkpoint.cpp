@@ -1,0 +1,93 @@
+#include "weights/checkpoint.h"
+
+#include <torch/torch.h>
+
+#include <filesystem>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "weights/safetensors.h"
+#include "weights/tensor_source.h"
+
+namespace motif::model {
+namespace fs = std::filesystem;
+
+LlavaConfig resolve_config(const ModelSpec& spec) {
+  if (!spec.config.empty()) return load_config(spec.config);
+  const fs::path w(spec.weights);
+  const fs::path dir = fs::is_directory(w) ? w : w.parent_path();
+  if (fs::exists(dir / "config.json")) return load_hf_config((dir / "config.json").string());
+  throw ConfigError(fmt::format("{}: no config.json beside the weights; pass --config "
+                                "(config.json, a YAML file or a preset: tiny, small, llava-1.5-7b)",
+                                spec.weights));
+}
+
+LoadedModel load_model(const ModelSpec& spec) {
+  LoadedModel out;
+  out.config = resolve_config(spec);
+  out.model = Llava(out.config, at::TensorOptions().dtype(spec.dtype));
+  std::vector<std::shared_ptr<TensorSource>> sources{open_tensor_source(spec.weights)};
+  if (!spec.vision.empty()) sources.push_back(open_tensor_source(spec.vision));
+  out.report = load_weights(*out.model, out.config, *combine_sources(sources), {spec.dtype, {}});
+  out.model->eval();
+  return out;
+}
+
+void save_checkpoint(Llava& model, const LlavaConfig& config, const std::string& dir,
+                     c10::ScalarType dtype, const std::map<std::string, std::string>& metadata) {
+  write_directory_atomically(dir, [&](const std::string& tmp) {
+    std::vector<std::pair<std::string, at::Tensor>> tensors;
+    for (const auto& item : model->named_parameters(/*recurse=*/true)) {
+      tensors.emplace_back(item.key(), item.value().detach().to(dtype));
+    }
+    write_safetensors(tmp + "/model.safetensors", tensors, metadata);
+    write_text_atomically(tmp + "/config.json", to_hf_config_json(config));
+  });
+}
+
+ParamCounts count_parameters(Llava& model) {
+  ParamCounts c;
+  for (const auto& item : model->named_parameters(/*recurse=*/true)) {
+    const auto& n = item.key();
+    const int64_t numel = item.value().numel();
+    if (n.rfind("vision_tower.", 0) == 0) c.vision += numel;
+    else if (n.rfind("multi_modal_projector.", 0) == 0) c.projector += numel;
+    else if (n.rfind("language_model.", 0) == 0) c.language += numel;
+  }
+  return c;
+}
+
+int64_t full_vision_tower_parameters(const ClipVisionConfig& v) {
+  const int64_t d = v.hidden_size, m = v.intermediate_size;
+  const int64_t per_layer = 4 * (d * d + d) + 2 * 2 * d + (m * d + m) + (d * m + d);
+  const int64_t embeddings = d + d * v.num_channels * v.patch_size * v.patch_size + (v.num_patches() + 1) * d;
+  return embeddings + 2 * d /*pre_layrnorm*/ + v.num_hidden_layers * per_layer + 2 * d /*post_layernorm*/;
+}
+
+void init_random_weights(Llava& model, uint64_t seed) {
+  at::NoGradGuard no_grad;
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(seed);
+  auto ends = [](const std::string& s, const std::string& x) {
+    return s.size() >= x.size() && s.compare(s.size() - x.size(), x.size(), x) == 0;
+  };
+  for (auto& item : model->named_parameters(/*recurse=*/true)) {
+    const auto& n = item.key();
+    auto p = item.value();
+    auto values = at::empty(p.sizes(), at::TensorOptions().dtype(at::kFloat));
+    const bool norm = n.find("norm") != std::string::npos || n.find("layrnorm") != std::string::npos;
+    if (norm && ends(n, ".weight")) {
+      values.fill_(1.0);
+    } else if (ends(n, ".bias")) {
+      values.zero_();
+    } else {
+      const bool wide = n.find("q_proj") != std::string::npos || n.find("k_proj") != std::string::npos ||
+                        n.find("multi_modal_projector") != std::string::npos ||
+                        n.find("lm_head") != std::string::npos;
+      const double std = wide && p.dim() == 2 ? 1.0 / std::sqrt(static_cast<double>(p.size(1))) : 0.02;
+      values.normal_(0.0, std, gen);
+    }
+    p.set_data(values.to(p.scalar_type()));
+  }
+}
+
+}  // namespace motif::model

@@ -1,0 +1,52 @@
+// Project checkpoints: a folder with model.safetensors (canonical llava-hf names) + config.json
+// (HF LlavaConfig). `motif convert` writes them from any supported layout; everything loads them.
+#pragma once
+
+#include <map>
+#include <string>
+
+#include "model/config.h"
+#include "model/llava.h"
+#include "weights/weight_loader.h"
+
+namespace motif::model {
+
+struct LoadedModel {
+  LlavaConfig config;
+  Llava model{nullptr};
+  LoadReport report;
+};
+
+struct ModelSpec {
+  std::string weights;     // .safetensors / .bin / index file / folder
+  std::string config;      // config.json, YAML, preset name; empty: <weights folder>/config.json
+  std::string vision;      // optional separate CLIP checkpoint (liuhaotian/llava-v1.5-7b)
+  c10::ScalarType dtype = at::kFloat;
+};
+
+// Resolves the config, builds the model and loads the weights strictly.
+LoadedModel load_model(const ModelSpec& spec);
+
+// The config for a spec without loading weights (for tools that only need shapes).
+LlavaConfig resolve_config(const ModelSpec& spec);
+
+// Writes <dir>/model.safetensors + <dir>/config.json atomically (temp folder, then rename).
+void save_checkpoint(Llava& model, const LlavaConfig& config, const std::string& dir,
+                     c10::ScalarType dtype, const std::map<std::string, std::string>& metadata = {});
+
+// Parameter counts per part, from shapes (works on a model built on the meta device).
+struct ParamCounts {
+  int64_t vision = 0;       // as instantiated (layers up to the selected one)
+  int64_t projector = 0;
+  int64_t language = 0;
+  int64_t total() const { return vision + projector + language; }
+};
+ParamCounts count_parameters(Llava& model);
+// The full tower as checkpoints hold it (all layers + post_layernorm), from the config alone.
+int64_t full_vision_tower_parameters(const ClipVisionConfig& vision);
+
+// Random initialisation for generated models (tests, the embedded demo): N(0, 0.02) weights,
+// N(0, 1/sqrt(fan_in)) for attention q/k, projector and lm_head, norms 1, biases 0.
+void init_random_weights(Llava& model, uint64_t seed);
+
+}  // namespace motif::model

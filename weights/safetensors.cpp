@@ -1,0 +1,276 @@
+#include "weights/safetensors.h"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <cstring>
+#include <fstream>
+#include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+
+namespace motif::model {
+namespace {
+
+constexpr uint64_t kMaxHeaderSize = 100'000'000;  // safetensors MAX_HEADER_SIZE
+
+struct DTypeEntry {
+  const char* name;
+  size_t size;
+  c10::ScalarType scalar;
+};
+
+const std::vector<DTypeEntry>& dtype_table() {
+  static const std::vector<DTypeEntry> table = {
+      {"F64", 8, at::kDouble}, {"F32", 4, at::kFloat},  {"F16", 2, at::kHalf},
+      {"BF16", 2, at::kBFloat16}, {"I64", 8, at::kLong}, {"I32", 4, at::kInt},
+      {"I16", 2, at::kShort},  {"I8", 1, at::kChar},    {"U8", 1, at::kByte},
+      {"BOOL", 1, at::kBool},
+  };
+  return table;
+}
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) {
+  throw WeightError(fmt::format("{}: {}", path, what));
+}
+
+}  // namespace
+
+size_t dtype_size(const std::string& dtype) {
+  for (const auto& e : dtype_table()) {
+    if (dtype == e.name) return e.size;
+  }
+  throw WeightError(fmt::format("unsupported safetensors dtype \"{}\"", dtype));
+}
+
+c10::ScalarType dtype_to_scalar(const std::string& dtype, const std::string& where) {
+  for (const auto& e : dtype_table()) {
+    if (dtype == e.name) return e.scalar;
+  }
+  throw WeightError(fmt::format("{}: unsupported dtype \"{}\" (supported: F64 F32 F16 BF16 I64 I32 "
+                                "I16 I8 U8 BOOL)",
+                                where, dtype));
+}
+
+std::string dtype_name(c10::ScalarType type) {
+  for (const auto& e : dtype_table()) {
+    if (type == e.scalar) return e.name;
+  }
+  throw WeightError(fmt::format("cannot store tensors of type {} in safetensors",
+                                c10::toString(type)));
+}
+
+std::shared_ptr<SafetensorsFile> SafetensorsFile::open(const std::string& path) {
+  std::shared_ptr<SafetensorsFile> file(new SafetensorsFile());
+  file->self_ = file;
+  file->path_ = path;
+
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) fail(path, fmt::format("cannot open: {}", std::strerror(errno)));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    ::close(fd);
+    fail(path, "cannot stat");
+  }
+  const auto file_size = static_cast<uint64_t>(st.st_size);
+  if (file_size < 8) {
+    ::close(fd);
+    fail(path, fmt::format("truncated: {} bytes, a safetensors file has at least 8", file_size));
+  }
+  void* map = ::mmap(nullptr, file_size, PROT_READ | PROT_WRITE, MAP_PRIVATE, fd, 0);
+  ::close(fd);
+  if (map == MAP_FAILED) fail(path, "mmap failed");
+  file->map_ = map;
+  file->map_size_ = file_size;
+  const auto* bytes = static_cast<const uint8_t*>(map);
+
+  uint64_t header_size = 0;
+  for (int i = 7; i >= 0; --i) header_size = (header_size << 8) | bytes[i];
+  if (header_size > kMaxHeaderSize) {
+    fail(path, fmt::format("header length {} exceeds the limit of {} bytes (not a safetensors file?)",
+                           header_size, kMaxHeaderSize));
+  }
+  if (header_size + 8 > file_size) {
+    fail(path, fmt::format("truncated: header claims {} bytes but the file has only {} after the "
+                           "length prefix",
+                           header_size, file_size - 8));
+  }
+  const std::string header(reinterpret_cast<const char*>(bytes + 8), header_size);
+  if (header.empty() || header[0] != '{') fail(path, "header does not start with '{'");
+
+  // Detect duplicate top-level keys, which nlohmann would silently merge.
+  std::set<std::string> seen;
+  std::string duplicate;
+  nlohmann::json::parser_callback_t on_event = [&](int depth, nlohmann::json::parse_event_t event,
+                                                   nlohmann::json& parsed) {
+    if (event == nlohmann::json::parse_event_t::key && depth == 1) {
+      const auto key = parsed.get<std::string>();
+      if (!seen.insert(key).second) duplicate = key;
+    }
+    return true;
+  };
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(header, on_event);
+  } catch (const std::exception& e) {
+    fail(path, fmt::format("header is not valid JSON: {}", e.what()));
+  }
+  if (!duplicate.empty()) fail(path, fmt::format("tensor \"{}\" appears twice in the header", duplicate));
+  if (!j.is_object()) fail(path, "header is not a JSON object");
+
+  file->data_start_ = 8 + header_size;
+  const uint64_t data_size = file_size - file->data_start_;
+  std::vector<std::pair<uint64_t, uint64_t>> ranges;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string& name = it.key();
+    if (name == "__metadata__") {
+      if (!it.value().is_object()) fail(path, "__metadata__ is not an object");
+      for (auto m = it.value().begin(); m != it.value().end(); ++m) {
+        if (!m.value().is_string()) {
+          fail(path, fmt::format("__metadata__[\"{}\"] is not a string", m.key()));
+        }
+        file->metadata_[m.key()] = m.value().get<std::string>();
+      }
+      continue;
+    }
+    const auto& v = it.value();
+    const auto where = fmt::format("{}: tensor \"{}\"", path, name);
+    if (!v.is_object() || !v.contains("dtype") || !v.contains("shape") ||
+        !v.contains("data_offsets")) {
+      throw WeightError(where + ": entry needs dtype, shape and data_offsets");
+    }
+    TensorInfo info;
+    info.name = name;
+    try {
+      info.dtype = v.at("dtype").get<std::string>();
+      info.shape = v.at("shape").get<std::vector<int64_t>>();
+      const auto offsets = v.at("data_offsets").get<std::vector<uint64_t>>();
+      if (offsets.size() != 2) throw WeightError(where + ": data_offsets must have 2 entries");
+      info.begin = offsets[0];
+      info.end = offsets[1];
+    } catch (const nlohmann::json::exception& e) {
+      throw WeightError(fmt::format("{}: malformed entry: {}", where, e.what()));
+    }
+    const size_t elem = dtype_size(info.dtype);
+    uint64_t numel = 1;
+    for (auto d : info.shape) {
+      if (d < 0) throw WeightError(where + ": negative dimension");
+      numel *= static_cast<uint64_t>(d);
+    }
+    if (info.end < info.begin) throw WeightError(where + ": data_offsets end < begin");
+    if (info.end > data_size) {
+      throw WeightError(fmt::format("{}: data_offsets [{}, {}] run past the data buffer of {} bytes "
+                                    "(truncated file?)",
+                                    where, info.begin, info.end, data_size));
+    }
+    if (info.end - info.begin != numel * elem) {
+      throw WeightError(fmt::format("{}: {} {} needs {} bytes but data_offsets span {}", where,
+                                    info.dtype, fmt::join(info.shape, "x"), numel * elem,
+                                    info.end - info.begin));
+    }
+    ranges.emplace_back(info.begin, info.end);
+    file->tensors_.emplace(name, std::move(info));
+  }
+  std::sort(ranges.begin(), ranges.end());
+  uint64_t cursor = 0;
+  for (const auto& [b, e] : ranges) {
+    if (b < cursor) fail(path, fmt::format("tensor data ranges overlap at byte {}", b));
+    if (b > cursor) fail(path, fmt::format("hole in the data buffer at bytes [{}, {})", cursor, b));
+    cursor = e;
+  }
+  if (cursor != data_size) {
+    fail(path, fmt::format("data buffer has {} bytes but tensors cover {}", data_size, cursor));
+  }
+  return file;
+}
+
+SafetensorsFile::~SafetensorsFile() {
+  if (map_ != nullptr) ::munmap(map_, map_size_);
+}
+
+const TensorInfo& SafetensorsFile::info(const std::string& name) const {
+  auto it = tensors_.find(name);
+  if (it == tensors_.end()) throw WeightError(fmt::format("{}: no tensor \"{}\"", path_, name));
+  return it->second;
+}
+
+at::Tensor SafetensorsFile::tensor(const std::string& name) const {
+  const TensorInfo& i = info(name);
+  auto* data = static_cast<uint8_t*>(map_) + data_start_ + i.begin;
+  auto keep_alive = self_.lock();
+  const auto type = dtype_to_scalar(i.dtype, fmt::format("{}: tensor \"{}\"", path_, name));
+  auto options = at::TensorOptions().dtype(type);
+  if (i.end == i.begin) return at::empty(i.shape, options);
+  // Unaligned data (odd offsets in third-party files) is copied; aligned data is a view.
+  if (reinterpret_cast<uintptr_t>(data) % dtype_size(i.dtype) != 0) {
+    auto out = at::empty(i.shape, options);
+    std::memcpy(out.data_ptr(), data, i.end - i.begin);
+    return out;
+  }
+  return torch::from_blob(data, i.shape, [keep_alive](void*) {}, options);
+}
+
+void write_safetensors(const std::string& path,
+                       const std::vector<std::pair<std::string, at::Tensor>>& tensors,
+                       std::map<std::string, std::string> metadata) {
+  struct Entry {
+    std::string name;
+    at::Tensor t;
+    size_t align;
+  };
+  std::vector<Entry> entries;
+  std::set<std::string> names;
+  for (const auto& [name, t] : tensors) {
+    if (!names.insert(name).second) {
+      throw WeightError(fmt::format("{}: tensor \"{}\" given twice", path, name));
+    }
+    auto c = t.detach().to(at::kCPU).contiguous();
+    entries.push_back({name, c, static_cast<size_t>(c.element_size())});
+  }
+  std::sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) {
+    if (a.align != b.align) return a.align > b.align;
+    return a.name < b.name;
+  });
+  metadata.emplace("format", "pt");
+  nlohmann::ordered_json header = nlohmann::ordered_json::object();
+  nlohmann::ordered_json meta = nlohmann::ordered_json::object();
+  for (const auto& [k, v] : metadata) meta[k] = v;
+  header["__metadata__"] = meta;
+  uint64_t offset = 0;
+  for (const auto& e : entries) {
+    const uint64_t bytes = static_cast<uint64_t>(e.t.numel()) * e.t.element_size();
+    nlohmann::ordered_json entry;
+    entry["dtype"] = dtype_name(e.t.scalar_type());
+    entry["shape"] = e.t.sizes().vec();
+    entry["data_offsets"] = {offset, offset + bytes};
+    header[e.name] = entry;
+    offset += bytes;
+  }
+  std::string text = header.dump();
+  while (text.size() % 8 != 0) text.push_back(' ');
+  write_atomically(path, [&](const std::string& tmp) {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw WeightError(fmt::format("{}: cannot open for writing", tmp));
+    uint8_t len[8];
+    uint64_t n = text.size();
+    for (int i = 0; i < 8; ++i) len[i] = static_cast<uint8_t>((n >> (8 * i)) & 0xff);
+    out.write(reinterpret_cast<const char*>(len), 8);
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    for (const auto& e : entries) {
+      out.write(static_cast<const char*>(e.t.data_ptr()),
+                static_cast<std::streamsize>(e.t.numel() * e.t.element_size()));
+    }
+    out.flush();
+    if (!out) throw WeightError(fmt::format("{}: write failed (disk full?)", tmp));
+  });
+}
+
+}  // namespace motif::model
