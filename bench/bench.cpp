@@ -26,7 +26,7 @@
 #include "train/session.h"
 #include "train/step.h"
 
-namespace motif::train {
+namespace motif::bench {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -35,8 +35,8 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 
 // One step's inputs, built as the trainer builds them: shared-prefix groups, or full prompts.
 struct StepInputs {
-  GroupBatch groups;  // shared prefix
-  Batch prompts;      // plain / unshared: every prompt with its image
+  train::GroupBatch groups;  // shared prefix
+  train::Batch prompts;      // plain / unshared: every prompt with its image
 };
 
 // Synthetic prompts: [BOS, a tokens, <image>, prefix rest] ++ continuation, random text ids and
@@ -135,12 +135,12 @@ class InputMaker {
         continue;
       }
       if (cached_features()) {
-        out.push_back(features_tensor(g->features));
+        out.push_back(train::features_tensor(g->features));
         continue;
       }
       cv::Mat img = g->image;
-      if (img.rows != s || img.cols != s) img = data::preprocess_u8(img, static_cast<int>(s));
-      out.push_back(data::pixel_values(img));
+      if (img.rows != s || img.cols != s) img = processor::preprocess_u8(img, static_cast<int>(s));
+      out.push_back(processor::pixel_values(img));
     }
     if (cached_features()) {
       *features = at::stack(out);
@@ -188,23 +188,23 @@ class VariantRunner {
  public:
   VariantRunner(const BenchConfig& bench_config, const BenchOptions& opt, const std::string& mode, bool share,
                 KernelSet kernels = KernelSet::all_fused())
-      : train_(mode == "train"), kernels_(kernels), session_(open_session(bench_config.run)) {
+      : train_(mode == "train"), kernels_(kernels), session_(train::open_session(bench_config.run)) {
     const auto& config = bench_config.run;
     const auto& b = bench_config.bench;
     group_ = opt.group >= 0 ? opt.group : b.group;
-    select_trainable(session_);
+    train::select_trainable(session_);
     auto& model = session_.model;
     const auto& mc = session_.model_config;
     // The optimizer and loss `motif train` uses.
-    optimizer_ = std::make_unique<TrainingOptimizer>(session_, config.optim);
-    loss_ = loss_settings(config, *session_.builder);
+    optimizer_ = std::make_unique<train::TrainingOptimizer>(session_, config.optim);
+    loss_ = train::loss_settings(config, *session_.builder);
     if (train_) {
       model->train();
     } else {
-      prepare_for_scoring(session_);  // as motif eval/score/rank: LoRA merged into fp32 weights
+      train::prepare_for_scoring(session_);  // as motif eval/score/rank: LoRA merged into fp32 weights
     }
     const auto policy = opt.shards.empty() ? data::FeatureCachePolicy{}
-                                           : feature_cache_policy(model, data::FeatureCacheUse::kAuto);
+                                           : train::feature_cache_policy(model, data::FeatureCacheUse::kAuto);
     maker_ = std::make_unique<InputMaker>(mc, b, group_, share, opt.shards, policy);
     auto& r = result_;
     r.threads = configured_threads();
@@ -253,8 +253,8 @@ class VariantRunner {
       t = Clock::now();
     };
     // The training step's own forward and loss (train/step.h).
-    const auto out = result_.shape.shared_prefix ? forward_and_loss(*model, in.groups, loss_, tower_done)
-                                                 : forward_and_loss(*model, in.prompts, loss_, tower_done);
+    const auto out = result_.shape.shared_prefix ? train::forward_and_loss(*model, in.groups, loss_, tower_done)
+                                                 : train::forward_and_loss(*model, in.prompts, loss_, tower_done);
     const double loss_value = out.loss.item<double>();
     p.forward = seconds_since(t);
     if (probe != nullptr) {
@@ -283,9 +283,9 @@ class VariantRunner {
   bool train_;
   KernelSet kernels_;
   int64_t group_ = 0;
-  Session session_;
-  std::unique_ptr<TrainingOptimizer> optimizer_;
-  LossSettings loss_;
+  train::Session session_;
+  std::unique_ptr<train::TrainingOptimizer> optimizer_;
+  train::LossSettings loss_;
   std::unique_ptr<InputMaker> maker_;
   BenchResult result_;
 };
@@ -530,4 +530,4 @@ std::string bench_report(const std::vector<BenchResult>& results) {
   return out;
 }
 
-}  // namespace motif::train
+}  // namespace motif::bench

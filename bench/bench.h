@@ -17,7 +17,7 @@
 #include "bench/bench_config.h"
 #include "bench/step_flops.h"
 
-namespace motif::train {
+namespace motif::bench {
 
 struct BenchOptions {
   std::string mode = "train";  // train | score, or a comma list (train,score): the variants run
@@ -83,4 +83,4 @@ std::string bench_report(const BenchResult& result);
 // the first variant.
 std::string bench_report(const std::vector<BenchResult>& results);
 
-}  // namespace motif::train
+}  // namespace motif::bench

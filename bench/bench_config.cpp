@@ -5,14 +5,14 @@
 #include "common/error.h"
 #include "common/yaml_reader.h"
 
-namespace motif::train {
+namespace motif::bench {
 
 BenchConfig load_bench_config(const std::string& path, const std::vector<std::string>& overrides) {
   YAML::Node root = load_yaml_file(path, "bench config");
   if (!root.IsMap()) root = YAML::Node(YAML::NodeType::Map);
   for (const auto& o : overrides) apply_yaml_override(root, o);
   BenchConfig c;
-  c.run = train_config_from_yaml(root, path);  // skips `bench:`
+  c.run = train::train_config_from_yaml(root, path);  // skips `bench:`
   YamlReader top(root, path, "");
   if (auto n = top.child("bench")) {
     auto& b = c.bench;
@@ -38,4 +38,4 @@ BenchConfig load_bench_config(const std::string& path, const std::vector<std::st
   return c;
 }
 
-}  // namespace motif::train
+}  // namespace motif::bench

@@ -9,7 +9,7 @@
 
 #include "train/train_config.h"
 
-namespace motif::train {
+namespace motif::bench {
 
 struct BenchSettings {
   int64_t batch = 8;                 // plain mode: prompts per step, each with its own image
@@ -23,7 +23,7 @@ struct BenchSettings {
 };
 
 struct BenchConfig {
-  TrainConfig run;
+  train::TrainConfig run;
   BenchSettings bench;
 };
 
@@ -31,4 +31,4 @@ struct BenchConfig {
 // name the file, line and key.
 BenchConfig load_bench_config(const std::string& path, const std::vector<std::string>& overrides = {});
 
-}  // namespace motif::train
+}  // namespace motif::bench

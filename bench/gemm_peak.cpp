@@ -13,7 +13,7 @@
 #include "kernels/fp32_gemm.h"
 #include "kernels/threads.h"
 
-namespace motif::train {
+namespace motif::bench {
 namespace {
 
 // Best GFLOP/s of product(c, a, b) on n x n matrices over a window per size.
@@ -68,4 +68,4 @@ GemmPeak measure_gemm_peak(c10::ScalarType dtype, double seconds_per_size) {
   return peak;
 }
 
-}  // namespace motif::train
+}  // namespace motif::bench

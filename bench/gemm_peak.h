@@ -5,7 +5,7 @@
 
 #include <c10/core/ScalarType.h>
 
-namespace motif::train {
+namespace motif::bench {
 
 struct GemmPeak {
   double gflops = 0;          // the best engine: what a step at this precision is held to
@@ -19,4 +19,4 @@ struct GemmPeak {
 // 2048³ product would take ~5 s).
 GemmPeak measure_gemm_peak(c10::ScalarType dtype, double seconds_per_size = 0.6);
 
-}  // namespace motif::train
+}  // namespace motif::bench

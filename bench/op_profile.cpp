@@ -8,7 +8,7 @@
 
 #include "common/error.h"
 
-namespace motif::train {
+namespace motif::bench {
 
 namespace legacy = torch::autograd::profiler;
 
@@ -98,4 +98,4 @@ std::string OpProfile::table_of(const std::vector<OpTime>& ops_, int64_t steps, 
   return out;
 }
 
-}  // namespace motif::train
+}  // namespace motif::bench

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace motif::train {
+namespace motif::bench {
 
 struct OpTime {
   std::string name;      // ATen operator, e.g. aten::mm, or an autograd node, e.g. MmBackward0
@@ -34,4 +34,4 @@ class OpProfile {
   std::vector<OpTime> ops_, calls_;
 };
 
-}  // namespace motif::train
+}  // namespace motif::bench

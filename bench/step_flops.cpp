@@ -1,6 +1,6 @@
 #include "bench/step_flops.h"
 
-namespace motif::train {
+namespace motif::bench {
 namespace {
 
 struct Tally {
@@ -104,4 +104,4 @@ StepFlops count_step_flops(const model::LlavaConfig& config, const StepShape& s)
   return out;
 }
 
-}  // namespace motif::train
+}  // namespace motif::bench

@@ -15,7 +15,7 @@
 
 #include "model/config.h"
 
-namespace motif::train {
+namespace motif::bench {
 
 struct StepShape {
   int64_t images = 0;            // images through the tower
@@ -47,4 +47,4 @@ struct StepFlops {
 
 StepFlops count_step_flops(const model::LlavaConfig& config, const StepShape& shape);
 
-}  // namespace motif::train
+}  // namespace motif::bench

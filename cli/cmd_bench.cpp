@@ -19,7 +19,7 @@ Action register_bench(CLI::App& app) {
   struct Args {
     std::string config;
     std::vector<std::string> sets;
-    train::BenchOptions options;
+    bench::BenchOptions options;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--config", a->config, "bench YAML (configs/bench/medium.yaml, medium-336.yaml)")->required();
@@ -43,9 +43,9 @@ Action register_bench(CLI::App& app) {
                   "(its gain alone; repeatable): " + fmt::format("{}", fmt::join(kernel_names(), ", ")));
   cmd->add_option("--set", a->sets, "override a key: --set train.bf16=true (repeatable)");
   return [a] {
-    const auto config = train::load_bench_config(a->config, a->sets);
-    const auto result = train::run_bench(config, a->options);
-    std::printf("%s", train::bench_report(result).c_str());
+    const auto config = bench::load_bench_config(a->config, a->sets);
+    const auto result = bench::run_bench(config, a->options);
+    std::printf("%s", bench::bench_report(result).c_str());
     std::fflush(stdout);
   };
 }

@@ -50,11 +50,11 @@ Action register_cache_features(CLI::App& app) {
     model::Llava model{nullptr};
     std::optional<train::Session> session;
     if (!a->model.empty()) {
-      model::ModelSpec spec;
+      weights::ModelSpec spec;
       spec.weights = a->model;
       spec.config = a->config;
       spec.vision = a->vision;
-      model = model::load_model(spec).model;
+      model = weights::load_model(spec).model;
       a->options.source = "model " + a->model;
     } else if (!a->run.empty()) {
       session.emplace(train::open_run(a->run, a->best));

@@ -21,10 +21,10 @@ Action register_convert(CLI::App& app) {
     const auto stored = spec.dtype;
     spec.dtype = at::kFloat;
     if (stored == at::kBFloat16) spec.dtype = at::kBFloat16;  // avoid an fp32 copy of a 7B model
-    auto loaded = model::load_model(spec);
+    auto loaded = weights::load_model(spec);
     log_info("loaded {} tensors ({}), skipped {} unused", loaded.report.loaded,
-             model::layout_name(loaded.report.layout), loaded.report.skipped.size());
-    model::save_checkpoint(loaded.model, loaded.config, *out, stored,
+             weights::layout_name(loaded.report.layout), loaded.report.skipped.size());
+    weights::save_checkpoint(loaded.model, loaded.config, *out, stored,
                            {{"producer", "motif convert"}, {"source", o->weights}});
     log_info("wrote {}/model.safetensors and {}/config.json", *out, *out);
   };

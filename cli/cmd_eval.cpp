@@ -15,7 +15,7 @@ namespace motif::cli {
 Action register_eval(CLI::App& app) {
   auto* cmd = app.add_subcommand("eval", "per-task precision/recall of a trained detector on shards");
   auto det = add_detector_options(cmd);
-  auto req = std::make_shared<train::EvalRequest>();
+  auto req = std::make_shared<eval::EvalRequest>();
   auto threshold = std::make_shared<double>(-1.0);
   cmd->add_option("--shards", req->shards, "shard folder (motif build-shards)")->required();
   cmd->add_option("--split", req->split, "val or test")->default_val("val");
@@ -35,8 +35,8 @@ Action register_eval(CLI::App& app) {
     }
     if (*threshold >= 0) req->threshold = *threshold;
     if (req->out_dir.empty()) req->out_dir = det->run.empty() ? "eval" : det->run + "/eval";
-    const auto table = train::run_evaluation(session, *req);
-    std::printf("%s\n", train::metrics_markdown(table).c_str());
+    const auto table = eval::run_evaluation(session, *req);
+    std::printf("%s\n", eval::metrics_markdown(table).c_str());
     std::printf("reports: %s/%s.{md,csv,json}, %s/pr_%s.png\n", req->out_dir.c_str(), req->split.c_str(),
                 req->out_dir.c_str(), req->split.c_str());
     // One machine-readable line (scripts/demo.sh reads it); n/a when undefined.

@@ -35,16 +35,16 @@ void print_counts(const std::map<std::string, int64_t>& counts) {
 }
 
 void inspect_file(const std::string& path) {
-  auto source = model::open_tensor_source(path);
+  auto source = weights::open_tensor_source(path);
   const auto names = source->names();
   std::printf("source: %s\nlayout: %s\ntensors: %zu\n\n", source->description().c_str(),
-              model::layout_name(model::detect_layout(names)).c_str(), names.size());
+              weights::layout_name(weights::detect_layout(names)).c_str(), names.size());
   std::map<std::string, int64_t> counts;
   for (const auto& name : names) {
     const auto shape = source->shape(name);
     int64_t numel = 1;
     for (auto d : shape) numel *= d;
-    const auto canonical = model::canonical_name(name);
+    const auto canonical = weights::canonical_name(name);
     counts[canonical ? part_of(*canonical) : "other"] += numel;
     std::printf("%-80s %-5s [%s]\n", name.c_str(), source->dtype(name).c_str(),
                 fmt::format("{}", fmt::join(shape, ", ")).c_str());
@@ -56,8 +56,8 @@ void inspect_file(const std::string& path) {
 void inspect_config(const std::string& config_path) {
   const auto config = model::load_config(config_path);
   model::Llava meta(config, at::TensorOptions().dtype(at::kFloat).device(at::kMeta));
-  const auto c = model::count_parameters(meta);
-  const int64_t vision_full = model::full_vision_tower_parameters(config.vision);
+  const auto c = weights::count_parameters(meta);
+  const int64_t vision_full = weights::full_vision_tower_parameters(config.vision);
   std::printf("config: %s (%s)\n", config_path.c_str(), config.name.c_str());
   std::printf("%-44s %16s\n", "part", "parameters");
   std::printf("%-44s %16lld\n", "vision tower (checkpoint, all layers)", static_cast<long long>(vision_full));

@@ -25,11 +25,11 @@ Action register_merge(CLI::App& app) {
     auto spec = o->spec();
     const auto stored = spec.dtype;
     spec.dtype = at::kFloat;  // merge in fp32, cast once when writing
-    auto loaded = model::load_model(spec);
+    auto loaded = weights::load_model(spec);
     auto applied = lora::load_adapter(*adapter, loaded.model);
     const auto modules = applied.layers().size();
     applied.merge_and_unload();
-    model::save_checkpoint(
+    weights::save_checkpoint(
         loaded.model,
         loaded.config,
         *out,

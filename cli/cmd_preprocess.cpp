@@ -27,10 +27,10 @@ Action register_preprocess(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--out", opt->out, "output .safetensors")->required();
   return [opt] {
-    const cv::Mat u8 = data::preprocess_u8(data::load_rgb(opt->image), opt->size);  // (S, S, 3)
-    model::write_safetensors(
+    const cv::Mat u8 = processor::preprocess_u8(processor::load_rgb(opt->image), opt->size);  // (S, S, 3)
+    weights::write_safetensors(
         opt->out,
-        {{"resized_u8", data::mat_to_u8_tensor(u8)}, {"pixel_values", data::pixel_values(u8)}},
+        {{"resized_u8", processor::mat_to_u8_tensor(u8)}, {"pixel_values", processor::pixel_values(u8)}},
         {{"source", opt->image}, {"size", std::to_string(opt->size)}});
     log_info("preprocess: {} -> {} ({}x{})", opt->image, opt->out, opt->size, opt->size);
   };

@@ -36,7 +36,7 @@ struct Candidate {
 
 struct Row {
   Candidate item;
-  train::Scored score;
+  eval::Scored score;
   int64_t rank_p1 = 0, rank_logit = 0;
 };
 
@@ -77,7 +77,7 @@ void assign_ranks(std::vector<Row*>& order, Key key, int64_t Row::*field) {
 std::string markdown_table(const std::vector<Row>& rows) {
   std::string out = "| rank | demo | P(1) | logit diff | rank by logit diff |\n|---:|---|---:|---:|---:|\n";
   for (const auto& r : rows) {
-    out += fmt::format("| {} | {} | {:.4f} | {:+.3f} | {} |\n", r.rank_p1, train::markdown_cell(r.item.name), r.score.p1,
+    out += fmt::format("| {} | {} | {:.4f} | {:+.3f} | {} |\n", r.rank_p1, eval::markdown_cell(r.item.name), r.score.p1,
                        r.score.logit_diff, r.rank_logit);
   }
   return out;
@@ -86,8 +86,8 @@ std::string markdown_table(const std::vector<Row>& rows) {
 std::string csv_table(const std::vector<Row>& rows) {
   std::string out = "rank,demo,p1,logit_diff,rank_logit_diff,kind,path\n";
   for (const auto& r : rows) {
-    out += fmt::format("{},{},{:.17g},{:.17g},{},{},{}\n", r.rank_p1, train::csv_field(r.item.name), r.score.p1,
-                       r.score.logit_diff, r.rank_logit, r.item.is_demo ? "demo" : "image", train::csv_field(r.item.path));
+    out += fmt::format("{},{},{:.17g},{:.17g},{},{},{}\n", r.rank_p1, eval::csv_field(r.item.name), r.score.p1,
+                       r.score.logit_diff, r.rank_logit, r.item.is_demo ? "demo" : "image", eval::csv_field(r.item.path));
   }
   return out;
 }
@@ -141,7 +141,7 @@ Action register_rank(CLI::App& app) {
         items.push_back(c);
       }
       if (!batch.empty()) {
-        const auto scored = train::score_examples(session.model, *session.builder, batch, in->batch_size);
+        const auto scored = eval::score_examples(session.model, *session.builder, batch, in->batch_size);
         for (size_t i = 0; i < scored.size(); ++i) rows.push_back({items[i], scored[i]});
       }
       const auto now = std::chrono::steady_clock::now();

@@ -44,8 +44,8 @@ Action register_score(CLI::App& app) {
     if (threshold->count() > 0 && !(o->threshold >= 0.0 && o->threshold <= 1.0)) {
       throw ConfigError(fmt::format("score: --threshold {} outside [0, 1]", o->threshold));
     }
-    const auto rule = threshold->count() > 0 ? train::DecisionRule::threshold(o->threshold)
-                                             : train::DecisionRule::argmax();
+    const auto rule = threshold->count() > 0 ? eval::DecisionRule::threshold(o->threshold)
+                                             : eval::DecisionRule::argmax();
     auto session = open_detector(*det);
     InputRenderer renderer(resolve_scoring_inputs(session, *in));
     const bool is_demo = !o->demo.empty();
@@ -62,7 +62,7 @@ Action register_score(CLI::App& app) {
       ex.motion = m;
       examples.push_back(std::move(ex));
     }
-    const auto scored = train::score_examples(session.model, *session.builder, examples, in->batch_size);
+    const auto scored = eval::score_examples(session.model, *session.builder, examples, in->batch_size);
 
     if (o->json) {
       nlohmann::json results = nlohmann::json::array();
@@ -91,7 +91,7 @@ Action register_score(CLI::App& app) {
     out += fmt::format("task: {}\ndecision: {}\n\n", o->task, rule.describe());
     out += "| motion | P(1) | logit diff | decision |\n|---|---:|---:|---:|\n";
     for (size_t i = 0; i < scored.size(); ++i) {
-      out += fmt::format("| {} | {:.4f} | {:+.3f} | {} |\n", train::markdown_cell(o->motions[i]), scored[i].p1, scored[i].logit_diff,
+      out += fmt::format("| {} | {:.4f} | {:+.3f} | {} |\n", eval::markdown_cell(o->motions[i]), scored[i].p1, scored[i].logit_diff,
                          rule.decide(scored[i].p1));
     }
     std::printf("%s", out.c_str());

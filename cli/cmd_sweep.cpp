@@ -26,17 +26,17 @@ Action register_sweep(CLI::App& app) {
   return [a] {
     auto overrides = a->sets;
     if (!a->out.empty()) overrides.push_back("out=" + a->out);
-    const auto config = train::load_sweep_config(a->config, overrides);
-    train::SweepOptions options;
+    const auto config = sweep::load_sweep_config(a->config, overrides);
+    sweep::SweepOptions options;
     options.dry_run = a->dry_run;
-    const auto outcome = train::run_sweep(config, options);
+    const auto outcome = sweep::run_sweep(config, options);
     if (a->dry_run) {
       std::printf("%s", outcome.plan.c_str());
       return;
     }
     for (const auto& r : outcome.runs) {
       std::printf("run: %s seed %llu: %s\n", r.cell.c_str(), static_cast<unsigned long long>(r.seed),
-                  train::to_string(r.status));
+                  sweep::to_string(r.status));
     }
     if (!outcome.reports.empty()) std::printf("\n%s\n", read_text_file(outcome.reports.front()).c_str());
     for (const auto& p : outcome.reports) std::printf("report: %s\n", p.c_str());

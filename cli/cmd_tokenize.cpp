@@ -19,7 +19,7 @@ Action register_tokenize(CLI::App& app) {
   struct Options {
     std::string tokenizer;
     std::string text;
-    int64_t image_token_id = data::kImageTokenIndex;
+    int64_t image_token_id = processor::kImageTokenIndex;
   };
 
   auto opt = std::make_shared<Options>();
@@ -29,7 +29,7 @@ Action register_tokenize(CLI::App& app) {
                   opt->image_token_id,
                   "id for <image> (default -200, LLaVA's IMAGE_TOKEN_INDEX)");
   return [opt] {
-    const auto tok = data::Tokenizer::load(opt->tokenizer);
+    const auto tok = processor::Tokenizer::load(opt->tokenizer);
     const auto ids = tok->encode_with_image(opt->text, opt->image_token_id);
     std::printf("[%s]\n", fmt::format("{}", fmt::join(ids, ", ")).c_str());
   };

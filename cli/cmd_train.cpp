@@ -19,13 +19,13 @@ Action register_train(CLI::App& app) {
   cmd->add_option("--resume", a->resume, "continue the run in this folder from its newest checkpoint");
   return [a] {
     if (!a->resume.empty()) {
-      train::resume_training(a->resume, train::shard_evaluator());
+      train::resume_training(a->resume, eval::shard_evaluator());
       return;
     }
     if (a->config.empty()) throw ConfigError("train: give --config FILE (or --resume RUN)");
     auto overrides = a->sets;
     if (!a->out.empty()) overrides.push_back("output.dir=" + a->out);
-    train::run_training(train::load_train_config(a->config, overrides), train::shard_evaluator());
+    train::run_training(train::load_train_config(a->config, overrides), eval::shard_evaluator());
   };
 }
 

@@ -30,8 +30,8 @@ train::Session open_detector(const DetectorOptions& o) {
   c.model.config = o.config;
   c.tokenizer = o.tokenizer;
   c.data.shards = "-";
-  c.data.system_prompt = parse_enum(o.system_prompt, data::kSystemPrompts, "--system-prompt");
-  c.data.question = parse_enum(o.question, data::kQuestionTemplates, "--question");
+  c.data.system_prompt = parse_enum(o.system_prompt, processor::kSystemPrompts, "--system-prompt");
+  c.data.question = parse_enum(o.question, processor::kQuestionTemplates, "--question");
   c.lora.enabled = false;
   c.validate();
   auto s = train::open_session(c, o.adapter);

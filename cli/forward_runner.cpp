@@ -14,7 +14,7 @@ namespace motif::cli {
 namespace {
 
 model::LlavaInputs read_inputs(const std::string& path) {
-  auto in_file = model::SafetensorsFile::open(path);
+  auto in_file = weights::SafetensorsFile::open(path);
   auto need = [&](const char* name) {
     if (!in_file->contains(name)) {
       throw DataError(
@@ -36,11 +36,11 @@ model::LlavaInputs read_inputs(const std::string& path) {
 
 }  // namespace
 
-void run_forward(const model::ModelSpec& spec, const ForwardArgs& args) {
+void run_forward(const weights::ModelSpec& spec, const ForwardArgs& args) {
   if (args.grads && args.adapter.empty()) {
     throw ConfigError("forward: --grads needs --adapter (only LoRA + projector are trainable)");
   }
-  auto loaded = model::load_model(spec);
+  auto loaded = weights::load_model(spec);
   auto in = read_inputs(args.inputs);
   if (args.grads && !in.labels.defined()) {
     throw DataError(fmt::format("{}: --grads needs a \"labels\" tensor for the loss", args.inputs));
@@ -74,7 +74,7 @@ void run_forward(const model::ModelSpec& spec, const ForwardArgs& args) {
   std::map<std::string, std::string> metadata = {{"producer", "motif forward"}};
   if (adapter)
     metadata["adapter"] = args.adapter;
-  model::write_safetensors(args.out, tensors, metadata);
+  weights::write_safetensors(args.out, tensors, metadata);
   log_info("wrote {} (logits {}{}{})",
            args.out,
            shape_str(out.logits.sizes()),

@@ -11,6 +11,6 @@ struct ForwardArgs {
   bool grads = false;
 };
 
-void run_forward(const model::ModelSpec& spec, const ForwardArgs& args);
+void run_forward(const weights::ModelSpec& spec, const ForwardArgs& args);
 
 }  // namespace motif::cli

@@ -11,8 +11,8 @@ c10::ScalarType parse_dtype(const std::string& name) {
   throw ConfigError(fmt::format("--dtype \"{}\": expected f32, bf16 or f16", name));
 }
 
-model::ModelSpec ModelOptions::spec() const {
-  model::ModelSpec s;
+weights::ModelSpec ModelOptions::spec() const {
+  weights::ModelSpec s;
   s.weights = weights;
   s.config = config;
   s.vision = vision;

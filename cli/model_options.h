@@ -12,7 +12,7 @@ namespace motif::cli {
 
 struct ModelOptions {
   std::string weights, config, vision, dtype = "f32";
-  model::ModelSpec spec() const;
+  weights::ModelSpec spec() const;
 };
 
 std::shared_ptr<ModelOptions> add_model_options(CLI::App* cmd, bool required = true);

@@ -62,7 +62,7 @@ ScoringInputs resolve_scoring_inputs(const train::Session& session, const Scorin
 }
 
 cv::Mat InputRenderer::image_file(const std::string& path) const {
-  return data::preprocess_u8(data::load_rgb(path), inputs_.image_size);
+  return processor::preprocess_u8(processor::load_rgb(path), inputs_.image_size);
 }
 
 cv::Mat InputRenderer::demo_folder(const std::string& dir) {

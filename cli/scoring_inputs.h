@@ -1,7 +1,7 @@
 // What `motif score` and `motif rank` feed a trained detector: an image file (already a motion
 // representation) or a demo folder (data/demo_folder.h) rendered with the chosen representation by
 // the same code as build-shards and render. Either way the image ends up S x S through LLaVA's
-// Pillow-exact preprocessing (data::preprocess_u8), S = the shards' --image-size, exactly as a
+// Pillow-exact preprocessing (processor::preprocess_u8), S = the shards' --image-size, exactly as a
 // shard image is made; the batch builder then brings it to the model's size like in training.
 #pragma once
 

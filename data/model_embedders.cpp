@@ -25,21 +25,21 @@ std::vector<float> normalised(const at::Tensor& v) {
 
 ModelEmbedders load_model_embedders(const std::string& weights, const std::string& config,
                                     const std::string& tokenizer_path) {
-  model::ModelSpec spec;
+  weights::ModelSpec spec;
   spec.weights = weights;
   spec.config = config;
-  auto loaded = std::make_shared<model::LoadedModel>(model::load_model(spec));
+  auto loaded = std::make_shared<weights::LoadedModel>(weights::load_model(spec));
   log_info("embeddings from {} ({})", weights, loaded->config.name);
   ModelEmbedders e;
   const int size = static_cast<int>(loaded->config.vision.image_size);
   e.frames = [loaded, size](const cv::Mat& rgb) {
     at::NoGradGuard no_grad;
-    auto pixels = pixel_values(preprocess_u8(rgb, size)).unsqueeze(0);   // (1, 3, S, S)
+    auto pixels = processor::pixel_values(processor::preprocess_u8(rgb, size)).unsqueeze(0);   // (1, 3, S, S)
     auto features = loaded->model->vision_features(pixels);              // (1, P, Dv)
     return normalised(features.mean(1).squeeze(0));
   };
   if (!tokenizer_path.empty()) {
-    auto tok = Tokenizer::load(tokenizer_path);
+    auto tok = processor::Tokenizer::load(tokenizer_path);
     e.texts = [loaded, tok](const std::vector<std::string>& docs) {
       at::NoGradGuard no_grad;
       TextEmbeddings out;

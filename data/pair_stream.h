@@ -55,7 +55,7 @@ inline constexpr EnumName<FeatureCacheUse> kFeatureCacheUses[] = {
 // What cached features must match to stand in for the session's vision tower.
 struct FeatureCachePolicy {
   FeatureCacheUse use = FeatureCacheUse::kOff;
-  std::string vision_hash;      // model::vision_hash_hex(vision_weights_hash(model)) of the session
+  std::string vision_hash;      // weights::vision_hash_hex(vision_weights_hash(model)) of the session
   int64_t tokens = 0, dim = 0;  // the model's [T, Dv] per image
 };
 

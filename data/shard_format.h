@@ -52,7 +52,7 @@ struct ShardFeatureInfo {
   std::string dtype;        // "bf16" (stored as uint16 bit patterns) or "f32"
   int64_t tokens = 0;       // T: image tokens per image (CLS dropped for strategy "default")
   int64_t dim = 0;          // Dv: vision hidden size
-  std::string vision_hash;  // model::vision_hash_hex of the tower that produced them
+  std::string vision_hash;  // weights::vision_hash_hex of the tower that produced them
   std::string source;       // what produced them, e.g. "run out/demo/run" (informational)
   int64_t element_size() const { return dtype == "bf16" ? 2 : 4; }
   int64_t bytes_per_image() const { return tokens * dim * element_size(); }

@@ -43,7 +43,7 @@ cv::Mat resize_square(const cv::Mat& rgb, int size) {
   MOTIF_CHECK(size > 0, "resize_square: size must be positive, got {}", size);
   // LLaVA-1.5's own preprocessing (expand2square + Pillow-exact bicubic), so a shard image is
   // exactly what CLIPImageProcessor would feed the tower.
-  return preprocess_u8(rgb, size);
+  return processor::preprocess_u8(rgb, size);
 }
 
 }  // namespace motif::data

@@ -18,8 +18,7 @@ cv::Rect choose_square_crop(cv::Size frame, const std::vector<Point2>& trajector
 std::vector<Point2> shift_trajectory(const std::vector<Point2>& trajectory, const cv::Rect& crop);
 
 // Pads a non-square image to a square with LLaVA's mean colour (122, 116, 104), centred, then
-// resizes to size x size.
-// TODO(#4): switch to data::preprocess_u8 (Pillow-exact) once merged
+// resizes to size x size with Pillow-exact bicubic (processor::preprocess_u8).
 cv::Mat resize_square(const cv::Mat& rgb, int size);
 
 }  // namespace motif::data

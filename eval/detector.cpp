@@ -9,7 +9,7 @@
 #include "model/shared_prefix.h"
 #include "train/feature_cache.h"
 
-namespace motif::train {
+namespace motif::eval {
 
 std::vector<Scored> score_answer_logits(const at::Tensor& answer_logits, int64_t zero_id, int64_t one_id) {
   MOTIF_CHECK(answer_logits.dim() == 2, "answer logits: expected [B, V], got {} dims", answer_logits.dim());
@@ -28,7 +28,7 @@ std::vector<Scored> score_answer_logits(const at::Tensor& answer_logits, int64_t
   return out;
 }
 
-std::vector<Scored> score_batch(model::Llava& model, const BatchBuilder& builder, const Batch& batch) {
+std::vector<Scored> score_batch(model::Llava& model, const train::BatchBuilder& builder, const train::Batch& batch) {
   c10::InferenceMode inference;  // no autograd bookkeeping at all (version counters, views)
   model::LlavaInputs in = batch.inputs;
   in.labels = at::Tensor();  // scoring needs no loss
@@ -39,21 +39,21 @@ std::vector<Scored> score_batch(model::Llava& model, const BatchBuilder& builder
   return score_answer_logits(logits, builder.digit_id(0), builder.digit_id(1));
 }
 
-std::vector<Scored> score_group_batch(model::Llava& model, const BatchBuilder& builder, const GroupBatch& batch) {
+std::vector<Scored> score_group_batch(model::Llava& model, const train::BatchBuilder& builder, const train::GroupBatch& batch) {
   c10::InferenceMode inference;
   const auto logits = model::forward_shared_prefix(*model, batch.inputs).logits;  // (R, V)
   return score_answer_logits(logits, builder.digit_id(0), builder.digit_id(1));
 }
 
-std::vector<Scored> score_examples(model::Llava& model, const BatchBuilder& builder,
-                                   const std::vector<Example>& examples, int64_t batch_size,
+std::vector<Scored> score_examples(model::Llava& model, const train::BatchBuilder& builder,
+                                   const std::vector<train::Example>& examples, int64_t batch_size,
                                    const std::function<void(int64_t, int64_t)>& progress) {
   MOTIF_CHECK(batch_size > 0, "batch size must be positive, got {}", batch_size);
   std::vector<Scored> out;
   out.reserve(examples.size());
   const auto total = static_cast<int64_t>(examples.size());
   for (int64_t from = 0; from < total; from += batch_size) {
-    const std::vector<Example> chunk(examples.begin() + from,
+    const std::vector<train::Example> chunk(examples.begin() + from,
                                      examples.begin() + std::min(total, from + batch_size));
     const auto scored = score_batch(model, builder, builder.build(chunk));
     out.insert(out.end(), scored.begin(), scored.end());
@@ -62,7 +62,7 @@ std::vector<Scored> score_examples(model::Llava& model, const BatchBuilder& buil
   return out;
 }
 
-std::vector<EvalRecord> evaluate_shards(model::Llava& model, const BatchBuilder& builder,
+std::vector<EvalRecord> evaluate_shards(model::Llava& model, const train::BatchBuilder& builder,
                                         const std::string& shards, const std::string& split,
                                         int64_t batch_size, int64_t max_items,
                                         const std::function<void(int64_t, int64_t)>& progress,
@@ -83,10 +83,10 @@ std::vector<EvalRecord> evaluate_shards(model::Llava& model, const BatchBuilder&
   }
   if (max_items > 0) total = std::min(total, max_items);
   std::vector<EvalRecord> records;
-  std::vector<Example> examples;
+  std::vector<train::Example> examples;
   auto flush = [&] {
     if (examples.empty()) return;
-    const auto scored = shared_prefix ? score_group_batch(model, builder, build_group_batch(builder, group_by_demo(examples)))
+    const auto scored = shared_prefix ? score_group_batch(model, builder, train::build_group_batch(builder, train::group_by_demo(examples)))
                                       : score_batch(model, builder, builder.build(examples));
     for (size_t i = 0; i < examples.size(); ++i) {
       records.push_back({examples[i].category, examples[i].label, scored[i].p1, examples[i].agent,
@@ -102,12 +102,12 @@ std::vector<EvalRecord> evaluate_shards(model::Llava& model, const BatchBuilder&
       if (!group) break;
       for (size_t k = 0; k < group->pairs.size(); ++k) {
         if (pending() == total) break;
-        examples.push_back(example_from(*group, k));
+        examples.push_back(train::example_from(*group, k));
       }
     } else {
       auto pair = stream.next_pair();
       if (!pair) break;
-      examples.push_back(example_from(*pair));
+      examples.push_back(train::example_from(*pair));
     }
     if (static_cast<int64_t>(examples.size()) >= batch_size) flush();
   }
@@ -115,4 +115,4 @@ std::vector<EvalRecord> evaluate_shards(model::Llava& model, const BatchBuilder&
   return records;
 }
 
-}  // namespace motif::train
+}  // namespace motif::eval

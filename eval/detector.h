@@ -12,7 +12,7 @@
 #include "train/batch.h"
 #include "train/group_batch.h"
 
-namespace motif::train {
+namespace motif::eval {
 
 struct Scored {
   double p1 = 0.0;
@@ -25,24 +25,24 @@ struct Scored {
 std::vector<Scored> score_answer_logits(const at::Tensor& answer_logits, int64_t zero_id, int64_t one_id);
 
 // Runs the model (no grad) with logits only at the answer positions.
-std::vector<Scored> score_batch(model::Llava& model, const BatchBuilder& builder, const Batch& batch);
+std::vector<Scored> score_batch(model::Llava& model, const train::BatchBuilder& builder, const train::Batch& batch);
 // The same read-out for shared-prefix groups (one image + prefix per group, run once).
-std::vector<Scored> score_group_batch(model::Llava& model, const BatchBuilder& builder, const GroupBatch& batch);
+std::vector<Scored> score_group_batch(model::Llava& model, const train::BatchBuilder& builder, const train::GroupBatch& batch);
 
 // Scores examples in batches of `batch_size` (labels are ignored); `progress` gets (done, total).
-std::vector<Scored> score_examples(model::Llava& model, const BatchBuilder& builder,
-                                   const std::vector<Example>& examples, int64_t batch_size,
+std::vector<Scored> score_examples(model::Llava& model, const train::BatchBuilder& builder,
+                                   const std::vector<train::Example>& examples, int64_t batch_size,
                                    const std::function<void(int64_t, int64_t)>& progress = {});
 
 // Scores every example of a shard split; `progress` is called with (done, total). With a feature
 // cache policy (train/feature_cache.h) the shards' cached vision features replace the tower. With
 // shared_prefix each demo's pairs are scored as one group (same scores within 1e-5, faster);
 // batch_size then counts pairs, rounded up to whole groups.
-std::vector<EvalRecord> evaluate_shards(model::Llava& model, const BatchBuilder& builder,
+std::vector<EvalRecord> evaluate_shards(model::Llava& model, const train::BatchBuilder& builder,
                                         const std::string& shards, const std::string& split,
                                         int64_t batch_size, int64_t max_items,
                                         const std::function<void(int64_t, int64_t)>& progress = {},
                                         const data::FeatureCachePolicy& features = {},
                                         bool shared_prefix = false);
 
-}  // namespace motif::train
+}  // namespace motif::eval

@@ -12,12 +12,12 @@
 #include "eval/report.h"
 #include "train/feature_cache.h"
 
-namespace motif::train {
+namespace motif::eval {
 
-MetricsTable run_evaluation(Session& session, const EvalRequest& req) {
+MetricsTable run_evaluation(train::Session& session, const EvalRequest& req) {
   session.model->eval();
   if (session.adapter) session.adapter->set_training(false);
-  const auto features = feature_cache_policy(session);
+  const auto features = train::feature_cache_policy(session);
   const auto t0 = std::chrono::steady_clock::now();
   auto last_report = t0;
   auto records = evaluate_shards(session.model, *session.builder, req.shards, req.split, req.batch_size,
@@ -46,4 +46,4 @@ MetricsTable run_evaluation(Session& session, const EvalRequest& req) {
   return table;
 }
 
-}  // namespace motif::train
+}  // namespace motif::eval

@@ -7,7 +7,7 @@
 #include "eval/metrics.h"
 #include "train/session.h"
 
-namespace motif::train {
+namespace motif::eval {
 
 struct EvalRequest {
   std::string shards;
@@ -19,6 +19,6 @@ struct EvalRequest {
   bool shared_prefix = true;        // score each demo's pairs as one group (same scores, faster)
 };
 
-MetricsTable run_evaluation(Session& session, const EvalRequest& request);
+MetricsTable run_evaluation(train::Session& session, const EvalRequest& request);
 
-}  // namespace motif::train
+}  // namespace motif::eval

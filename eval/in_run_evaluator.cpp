@@ -6,21 +6,21 @@
 #include "eval/detector.h"
 #include "eval/metrics.h"
 
-namespace motif::train {
+namespace motif::eval {
 namespace {
 
-std::optional<double> pick_metric(const MetricsTable& table, EvalMetric metric) {
+std::optional<double> pick_metric(const MetricsTable& table, train::EvalMetric metric) {
   const auto& sc = table.overall.scores;
-  if (metric == EvalMetric::kPrecision) return sc.precision;
-  if (metric == EvalMetric::kRecall) return sc.recall;
-  if (metric == EvalMetric::kAccuracy) return sc.accuracy;
+  if (metric == train::EvalMetric::kPrecision) return sc.precision;
+  if (metric == train::EvalMetric::kRecall) return sc.recall;
+  if (metric == train::EvalMetric::kAccuracy) return sc.accuracy;
   return sc.f1;
 }
 
 }  // namespace
 
-InRunEvaluator shard_evaluator() {
-  return [](Session& session, const data::FeatureCachePolicy& features, int64_t step) -> std::optional<EvalOutcome> {
+train::InRunEvaluator shard_evaluator() {
+  return [](train::Session& session, const data::FeatureCachePolicy& features, int64_t step) -> std::optional<train::EvalOutcome> {
     const auto& cfg = session.config;
     const auto t0 = std::chrono::steady_clock::now();
     auto records = evaluate_shards(session.model, *session.builder, cfg.data.shards, cfg.eval.split,
@@ -36,7 +36,7 @@ InRunEvaluator shard_evaluator() {
              fmt_opt(sc.precision), fmt_opt(sc.recall), fmt_opt(sc.f1), fmt_opt(sc.accuracy), table.overall.counts.n(),
              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     auto opt_json = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); };
-    EvalOutcome out;
+    train::EvalOutcome out;
     out.metric = pick_metric(table, cfg.eval.metric);
     out.record = {{"eval_split", cfg.eval.split},          {"eval_precision", opt_json(sc.precision)},
                   {"eval_recall", opt_json(sc.recall)},     {"eval_f1", opt_json(sc.f1)},
@@ -45,4 +45,4 @@ InRunEvaluator shard_evaluator() {
   };
 }
 
-}  // namespace motif::train
+}  // namespace motif::eval

@@ -6,8 +6,8 @@
 
 #include "train/trainer.h"
 
-namespace motif::train {
+namespace motif::eval {
 
-InRunEvaluator shard_evaluator();
+train::InRunEvaluator shard_evaluator();
 
-}  // namespace motif::train
+}  // namespace motif::eval

@@ -8,7 +8,7 @@
 
 #include "common/error.h"
 
-namespace motif::train {
+namespace motif::eval {
 namespace {
 
 std::optional<double> ratio(int64_t num, int64_t den) {
@@ -216,4 +216,4 @@ std::optional<double> average_precision(const std::vector<PrPoint>& curve) {
   return ap;
 }
 
-}  // namespace motif::train
+}  // namespace motif::eval

@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-namespace motif::train {
+namespace motif::eval {
 
 // One evaluated sample (a clip plus the question "did the motion succeed?").
 struct EvalRecord {
@@ -135,4 +135,4 @@ std::vector<PrPoint> precision_recall_curve(const std::vector<EvalRecord>& recor
 // Empty for an empty curve; throws unless thresholds ascend (precision_recall_curve's order).
 std::optional<double> average_precision(const std::vector<PrPoint>& curve);
 
-}  // namespace motif::train
+}  // namespace motif::eval

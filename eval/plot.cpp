@@ -12,7 +12,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 
-namespace motif::train {
+namespace motif::eval {
 
 const Rgb kPalette[6] = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44},
                          {214, 39, 40},  {148, 103, 189}, {140, 86, 75}};
@@ -415,4 +415,4 @@ void plot_sweep(const std::vector<SweepCell>& cells,
   write_plot_png(spec, path);
 }
 
-}  // namespace motif::train
+}  // namespace motif::eval

@@ -19,7 +19,7 @@
 #include "eval/metrics.h"
 #include "eval/report.h"
 
-namespace motif::train {
+namespace motif::eval {
 
 struct Rgb {
   uint8_t r = 0;
@@ -81,4 +81,4 @@ void plot_sweep(const std::vector<SweepCell>& cells,
                 const std::string& split,
                 const std::string& path);
 
-}  // namespace motif::train
+}  // namespace motif::eval

@@ -9,7 +9,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 
-namespace motif::train {
+namespace motif::eval {
 namespace {
 
 constexpr const char* kNa = "—";  // em dash: undefined in Markdown
@@ -242,4 +242,4 @@ std::string representation_markdown(const std::vector<ResultRow>& rows, const Ta
   return seed_table_markdown("representation", ordered, style);
 }
 
-}  // namespace motif::train
+}  // namespace motif::eval

@@ -17,7 +17,7 @@
 
 #include "eval/metrics.h"
 
-namespace motif::train {
+namespace motif::eval {
 
 // One Markdown table cell: '|' escaped, newlines as spaces.
 std::string markdown_cell(const std::string& text);
@@ -98,4 +98,4 @@ const std::vector<std::string>& representation_names();  // raw, storyboard-2/4/
 std::string representation_markdown(const std::vector<ResultRow>& rows,
                                     const TableStyle& style = {});
 
-}  // namespace motif::train
+}  // namespace motif::eval

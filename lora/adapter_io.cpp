@@ -46,13 +46,13 @@ std::optional<std::string> canonical_key(const std::string& key) {
   for (const char* tail : {".lora_A.weight", ".lora_B.weight"}) {
     if (ends_with(rest, tail)) {
       const std::string module = rest.substr(0, rest.size() - std::string(tail).size());
-      auto canonical = model::canonical_name(module + ".weight");
+      auto canonical = weights::canonical_name(module + ".weight");
       if (!canonical)
         return std::nullopt;
       return canonical->substr(0, canonical->size() - 7) + tail;  // drop ".weight"
     }
   }
-  return model::canonical_name(rest);
+  return weights::canonical_name(rest);
 }
 
 std::optional<std::string> find_file(const fs::path& dir,
@@ -65,7 +65,7 @@ std::optional<std::string> find_file(const fs::path& dir,
 }
 
 // Copies every tensor of `source` into `targets` (canonical name → parameter); collects problems.
-void fill(const model::TensorSource& source,
+void fill(const weights::TensorSource& source,
           std::map<std::string, at::Tensor>& targets,
           std::map<std::string, bool>& filled,
           std::vector<std::string>& problems) {
@@ -109,8 +109,8 @@ void save_adapter(const std::string& dir, const Adapter& adapter, model::Llava& 
       lora.emplace_back(item.first, item.second.detach().to(at::kFloat).contiguous());
     }
     write_text_atomically(tmp + "/" + kAdapterConfigFile, adapter_config_json(adapter.config()));
-    model::write_safetensors(tmp + "/" + kAdapterWeightsFile, lora);
-    model::write_safetensors(tmp + "/" + kProjectorFile, projector_tensors(model));
+    weights::write_safetensors(tmp + "/" + kAdapterWeightsFile, lora);
+    weights::write_safetensors(tmp + "/" + kProjectorFile, projector_tensors(model));
   });
 }
 
@@ -126,7 +126,7 @@ Adapter load_adapter(const std::string& dir_str, model::Llava& model) {
     throw WeightError(
         fmt::format("{}: no adapter_model.safetensors or adapter_model.bin", dir_str));
   }
-  auto lora_source = model::open_tensor_source(*weights);
+  auto lora_source = weights::open_tensor_source(*weights);
   auto adapter = inject_lora(model, config, /*seed=*/0);
   try {
     std::map<std::string, at::Tensor> targets;
@@ -144,7 +144,7 @@ Adapter load_adapter(const std::string& dir_str, model::Llava& model) {
     std::vector<std::string> problems;
     fill(*lora_source, targets, filled, problems);
     if (projector_path)
-      fill(*model::open_tensor_source(*projector_path), targets, filled, problems);
+      fill(*weights::open_tensor_source(*projector_path), targets, filled, problems);
     for (const auto& l : adapter.layers()) {
       for (char which : {'A', 'B'}) {
         const auto name = l.module + ".lora_" + std::string(1, which) + ".weight";

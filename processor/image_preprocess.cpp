@@ -9,7 +9,7 @@
 #include "common/error.h"
 #include "processor/pil_resample.h"
 
-namespace motif::data {
+namespace motif::processor {
 
 cv::Mat load_rgb(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) {
@@ -85,4 +85,4 @@ cv::Mat preprocess_u8(const cv::Mat& rgb, int size) {
   return center_crop(resize_shortest_edge(expand2square(rgb, kClipBackground), size), size);
 }
 
-}  // namespace motif::data
+}  // namespace motif::processor

@@ -9,7 +9,7 @@
 
 #include <opencv2/core.hpp>
 
-namespace motif::data {
+namespace motif::processor {
 
 // tuple(int(m * 255) for m in OPENAI_CLIP_MEAN): truncated, not rounded.
 constexpr std::array<uint8_t, 3> kClipBackground{122, 116, 104};
@@ -33,4 +33,4 @@ cv::Mat center_crop(const cv::Mat& rgb, int size);
 // expand2square + resize_shortest_edge + center_crop: [size, size, 3] uint8 RGB.
 cv::Mat preprocess_u8(const cv::Mat& rgb, int size);
 
-}  // namespace motif::data
+}  // namespace motif::processor

@@ -12,7 +12,7 @@
 
 #include "common/error.h"
 
-namespace motif::data {
+namespace motif::processor {
 namespace {
 
 constexpr int kPrecisionBits = 32 - 8 - 2;  // 22: room for 8-bit values and a sign bit
@@ -148,4 +148,4 @@ cv::Mat pil_resize_bicubic(const cv::Mat& src, int width, int height) {
   return out.data == src.data ? src.clone() : out;
 }
 
-}  // namespace motif::data
+}  // namespace motif::processor

@@ -6,10 +6,10 @@
 
 #include <opencv2/core.hpp>
 
-namespace motif::data {
+namespace motif::processor {
 
 // Resizes an 8-bit image with any channel count (CV_8UC1..4) to width x height, bit-identical to
 // PIL's Image.resize((width, height), Image.BICUBIC) with no box and no reducing_gap.
 cv::Mat pil_resize_bicubic(const cv::Mat& src, int width, int height);
 
-}  // namespace motif::data
+}  // namespace motif::processor

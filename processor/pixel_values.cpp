@@ -4,7 +4,7 @@
 
 #include "common/error.h"
 
-namespace motif::data {
+namespace motif::processor {
 
 at::Tensor pixel_values(const cv::Mat& rgb_u8) {
   MOTIF_CHECK(
@@ -36,4 +36,4 @@ at::Tensor mat_to_u8_tensor(const cv::Mat& rgb_u8) {
   return torch::from_blob(dense.data, {dense.rows, dense.cols, 3}, torch::kUInt8).clone();
 }
 
-}  // namespace motif::data
+}  // namespace motif::processor

@@ -8,7 +8,7 @@
 #include <ATen/core/Tensor.h>
 #include <opencv2/core.hpp>
 
-namespace motif::data {
+namespace motif::processor {
 
 // OPENAI_CLIP_MEAN / OPENAI_CLIP_STD (RGB).
 constexpr std::array<double, 3> kClipMean{0.48145466, 0.4578275, 0.40821073};
@@ -20,4 +20,4 @@ at::Tensor pixel_values(const cv::Mat& rgb_u8);
 // [H, W, 3] CV_8UC3 -> [H, W, 3] uint8 tensor (a copy).
 at::Tensor mat_to_u8_tensor(const cv::Mat& rgb_u8);
 
-}  // namespace motif::data
+}  // namespace motif::processor

@@ -4,7 +4,7 @@
 
 #include "common/error.h"
 
-namespace motif::data {
+namespace motif::processor {
 namespace {
 
 constexpr const char* kRoleUser = "USER";
@@ -151,4 +151,4 @@ PromptIds tokenize_prompt(const Tokenizer& tok, const std::string& prompt, int64
   return out;
 }
 
-}  // namespace motif::data
+}  // namespace motif::processor

@@ -13,7 +13,7 @@
 #include "common/enum_names.h"
 #include "processor/tokenizer.h"
 
-namespace motif::data {
+namespace motif::processor {
 
 constexpr int64_t kIgnoreIndex = -100;  // LLaVA IGNORE_INDEX
 
@@ -67,4 +67,4 @@ std::vector<int64_t> llava_v1_labels(const Tokenizer& tok,
                                      const std::vector<int64_t>& ids,
                                      int64_t image_token_id);
 
-}  // namespace motif::data
+}  // namespace motif::processor

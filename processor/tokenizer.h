@@ -6,7 +6,7 @@
 // SentencePiece itself lives in the dlopen'ed shim processor/spm_shim.cpp (see spm_shim_api.h).
 //
 // Usage:
-//   auto tok = motif::data::Tokenizer::load("checkpoints/llama-tokenizer/tokenizer.model");
+//   auto tok = motif::processor::Tokenizer::load("checkpoints/llama-tokenizer/tokenizer.model");
 //   std::vector<int64_t> ids = tok->encode_with_image("USER: <image>\nHi");  // -200 for <image>
 #pragma once
 
@@ -17,7 +17,7 @@
 #include <utility>
 #include <vector>
 
-namespace motif::data {
+namespace motif::processor {
 
 // LLaVA's IMAGE_TOKEN_INDEX (llava/constants.py): the placeholder id for one image.
 constexpr int64_t kImageTokenIndex = -200;
@@ -77,4 +77,4 @@ class Tokenizer {
   int64_t vocab_size_ = 0;
 };
 
-}  // namespace motif::data
+}  // namespace motif::processor

@@ -8,7 +8,7 @@
 #include "common/error.h"
 #include "common/hashing.h"
 
-namespace motif::train {
+namespace motif::sweep {
 
 std::vector<data::Demo> ordered_robot_training_demos(const std::vector<data::Demo>& demos,
                                                      const std::string& train_split,
@@ -66,4 +66,4 @@ std::vector<data::Demo> select_cell_demos(const std::vector<data::Demo>& demos,
   return out;
 }
 
-}  // namespace motif::train
+}  // namespace motif::sweep

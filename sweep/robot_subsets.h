@@ -20,7 +20,7 @@
 
 #include "data/manifest.h"
 
-namespace motif::train {
+namespace motif::sweep {
 
 // FNV-1a 64-bit of a string: a stable hash for demo ids and fingerprints.
 
@@ -48,4 +48,4 @@ std::vector<data::Demo> select_cell_demos(const std::vector<data::Demo>& demos,
                                           const std::string& train_split, uint64_t subset_seed,
                                           CellCounts* counts = nullptr);
 
-}  // namespace motif::train
+}  // namespace motif::sweep

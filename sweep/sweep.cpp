@@ -25,7 +25,7 @@
 #include "train/session.h"
 #include "train/trainer.h"
 
-namespace motif::train {
+namespace motif::sweep {
 namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -265,7 +265,7 @@ void set_yaml(YAML::Node root, const std::string& section, const std::string& ke
 }
 
 // The base config with the sweep's overrides; `shards`, `run_dir` and `seed` set when given.
-TrainConfig base_train_config(const SweepConfig& c, const std::string& shards, const std::string& run_dir,
+train::TrainConfig base_train_config(const SweepConfig& c, const std::string& shards, const std::string& run_dir,
                               std::optional<uint64_t> seed) {
   YAML::Node root = load_yaml(c.run.config, "training config (run.config of " + c.source_file + ")");
   if (!c.run.overrides.empty()) merge_yaml(root, YAML::Load(c.run.overrides));
@@ -273,7 +273,7 @@ TrainConfig base_train_config(const SweepConfig& c, const std::string& shards, c
   if (!run_dir.empty()) set_yaml(root, "output", "dir", YAML::Node(run_dir));
   if (seed) set_yaml(root, "train", "seed", YAML::Node(*seed));
   try {
-    return train_config_from_yaml(root, c.run.config);
+    return train::train_config_from_yaml(root, c.run.config);
   } catch (const ConfigError& e) {
     throw ConfigError(fmt::format("{} (the base training config of sweep {}, with its run.overrides)", e.what(),
                                   c.source_file));
@@ -286,12 +286,12 @@ struct RunPlan {
   const CellPlan* cell = nullptr;
   uint64_t seed = 0;
   std::string dir;
-  TrainConfig config;
+  train::TrainConfig config;
   std::string fingerprint;
 };
 
-std::string run_fingerprint(const SweepConfig& c, const CellPlan& cell, const TrainConfig& tc) {
-  const json j = {{"train_config", to_yaml(tc)},
+std::string run_fingerprint(const SweepConfig& c, const CellPlan& cell, const train::TrainConfig& tc) {
+  const json j = {{"train_config", train::to_yaml(tc)},
                   {"train_shards", cell.train_fingerprint},
                   {"eval_shards", cell.eval_fingerprint},
                   {"eval", {{"val_split", c.eval.val_split}, {"test_split", c.eval.test_split},
@@ -347,19 +347,19 @@ SweepRunStatus execute_run(const SweepConfig& c, const RunPlan& r) {
     train_info = read_json_file(trained_marker);
   } else {
     const std::string config_path = r.dir + "/config.yaml";
-    const bool same_config = fs::exists(config_path) && read_text_file(config_path) == to_yaml(r.config);
-    TrainResult result;
+    const bool same_config = fs::exists(config_path) && read_text_file(config_path) == train::to_yaml(r.config);
+    train::TrainResult result;
     if (same_config && has_checkpoint(r.dir)) {
       status = SweepRunStatus::kResumed;
       log_info("sweep: {} seed {}: unfinished run with a checkpoint, resuming {}", r.cell->name, r.seed, r.dir);
-      result = resume_training(r.dir, shard_evaluator());
+      result = train::resume_training(r.dir, eval::shard_evaluator());
     } else {
       if (fs::exists(r.dir)) {
         log_warn("sweep: {} seed {}: unfinished run in {} ({}); starting it again", r.cell->name, r.seed, r.dir,
                  same_config ? "no checkpoint" : "another config");
         fs::remove_all(r.dir);
       }
-      result = run_training(r.config, shard_evaluator());
+      result = train::run_training(r.config, eval::shard_evaluator());
     }
     const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     train_info = {{"fingerprint", r.fingerprint}, {"steps", result.steps}, {"final_loss", result.final_loss},
@@ -380,16 +380,16 @@ SweepRunStatus execute_run(const SweepConfig& c, const RunPlan& r) {
                {"adapter", c.eval.adapter},
                {"eval_shards", r.cell->eval_shards}};
   {
-    Session session = open_run(r.dir, c.eval.adapter == "best");
+    train::Session session = train::open_run(r.dir, c.eval.adapter == "best");
     for (const auto& [key, split] : {std::pair<std::string, std::string>{"val", c.eval.val_split},
                                      std::pair<std::string, std::string>{"test", c.eval.test_split}}) {
-      EvalRequest req;
+      eval::EvalRequest req;
       req.shards = r.cell->eval_shards;
       req.split = split;
       req.out_dir = r.dir + "/eval";
       req.batch_size = c.eval.batch_size;
       req.max_items = c.eval.max_items;
-      const MetricsTable table = run_evaluation(session, req);
+      const eval::MetricsTable table = eval::run_evaluation(session, req);
       done[key] = scores_to_json(table.overall.scores);
       done[key + "_pairs"] = table.overall.counts.n();
     }
@@ -439,7 +439,7 @@ SweepOutcome run_sweep(const SweepConfig& c, const SweepOptions& options) {
   std::string sweep_dir = fs::path(c.out).lexically_normal().string();
   while (sweep_dir.size() > 1 && sweep_dir.back() == '/') sweep_dir.pop_back();
   // The base config must be valid before anything is built or trained.
-  const TrainConfig base = base_train_config(c, sweep_dir + "/shards", "", std::nullopt);
+  const train::TrainConfig base = base_train_config(c, sweep_dir + "/shards", "", std::nullopt);
   const std::string train_split = base.data.train_split;
 
   const auto data = load_data(c, sweep_dir, options.dry_run);
@@ -564,4 +564,4 @@ SweepOutcome run_sweep(const SweepConfig& c, const SweepOptions& options) {
   return outcome;
 }
 
-}  // namespace motif::train
+}  // namespace motif::sweep

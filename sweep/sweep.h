@@ -28,7 +28,7 @@
 #include "sweep/sweep_config.h"
 #include "sweep/sweep_report.h"
 
-namespace motif::train {
+namespace motif::sweep {
 
 struct SweepOptions {
   bool dry_run = false;  // print the plan (cells, demo counts, folders, what is done), write nothing
@@ -55,4 +55,4 @@ SweepOutcome run_sweep(const SweepConfig& config, const SweepOptions& options = 
 
 const char* to_string(SweepRunStatus status);
 
-}  // namespace motif::train
+}  // namespace motif::sweep

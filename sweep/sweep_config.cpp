@@ -11,7 +11,7 @@
 #include "data/representation.h"
 #include "eval/report.h"
 
-namespace motif::train {
+namespace motif::sweep {
 namespace {
 
 SweepManifest read_manifest_entry(const YAML::Node& n, const std::string& file, const std::string& prefix) {
@@ -141,7 +141,7 @@ SweepConfig sweep_config_from_yaml(const YAML::Node& root, const std::string& fi
 
   top.get("representations", c.representations);
   if (c.kind == "representations") {
-    if (c.representations.empty()) c.representations = representation_names();
+    if (c.representations.empty()) c.representations = eval::representation_names();
     std::set<std::string> seen;
     for (const auto& rep : c.representations) {
       check_representation(top, "representations", rep);
@@ -245,4 +245,4 @@ std::string cell_folder_name(const SweepCellSpec& c) {
   return (c.human ? "human-robot-" : "robot-only-") + n;
 }
 
-}  // namespace motif::train
+}  // namespace motif::sweep

@@ -30,7 +30,7 @@ namespace YAML {
 class Node;
 }
 
-namespace motif::train {
+namespace motif::sweep {
 
 struct SweepManifest {
   std::string path;
@@ -106,4 +106,4 @@ std::string cell_display_name(const SweepCellSpec& cell);
 // Folder name: "human-only", "robot-only-20", "human-robot-50", "human-robot-all".
 std::string cell_folder_name(const SweepCellSpec& cell);
 
-}  // namespace motif::train
+}  // namespace motif::sweep

@@ -7,7 +7,7 @@
 #include "common/atomic_file.h"
 #include "eval/plot.h"
 
-namespace motif::train {
+namespace motif::sweep {
 namespace {
 
 nlohmann::json optional_json(const std::optional<double>& v) {
@@ -19,7 +19,7 @@ std::optional<double> optional_from(const nlohmann::json& j, const char* key) {
   return j.at(key).get<double>();
 }
 
-nlohmann::json summary_json(const std::optional<SeedSummary>& s) {
+nlohmann::json summary_json(const std::optional<eval::SeedSummary>& s) {
   if (!s) return nullptr;
   return {{"mean", s->mean}, {"std", optional_json(s->std)}, {"n", s->n}};
 }
@@ -30,10 +30,10 @@ nlohmann::json cell_summary(const SweepCellResult& c) {
   const auto column = [&](bool val, bool precision) {
     std::vector<std::optional<double>> v;
     for (const auto& s : c.seeds) {
-      const Scores& sc = val ? s.result.val : s.result.test;
+      const eval::Scores& sc = val ? s.result.val : s.result.test;
       v.push_back(precision ? sc.precision : sc.recall);
     }
-    return summary_json(summarize_seeds(v));
+    return summary_json(eval::summarize_seeds(v));
   };
   out["val_precision"] = column(true, true);
   out["val_recall"] = column(true, false);
@@ -84,15 +84,15 @@ std::string setup_lines(const SweepDescription& d) {
 
 }  // namespace
 
-nlohmann::json scores_to_json(const Scores& s) {
+nlohmann::json scores_to_json(const eval::Scores& s) {
   return {{"precision", optional_json(s.precision)},
           {"recall", optional_json(s.recall)},
           {"f1", optional_json(s.f1)},
           {"accuracy", optional_json(s.accuracy)}};
 }
 
-Scores scores_from_json(const nlohmann::json& j) {
-  Scores s;
+eval::Scores scores_from_json(const nlohmann::json& j) {
+  eval::Scores s;
   s.precision = optional_from(j, "precision");
   s.recall = optional_from(j, "recall");
   s.f1 = optional_from(j, "f1");
@@ -103,9 +103,9 @@ Scores scores_from_json(const nlohmann::json& j) {
 std::vector<std::string> write_cotrain_report(const std::vector<SweepCellResult>& cells,
                                               const SweepDescription& description,
                                               const std::string& sweep_dir) {
-  std::vector<SweepCell> table;
+  std::vector<eval::SweepCell> table;
   for (const auto& c : cells) {
-    SweepCell cell;
+    eval::SweepCell cell;
     cell.name = c.name;
     cell.with_human = c.human;
     cell.robot_demos = c.robot_demos;
@@ -118,7 +118,7 @@ std::vector<std::string> write_cotrain_report(const std::vector<SweepCellResult>
       "demonstrations, {}. Every row is evaluated on the same full val and test pairs; the robot "
       "subsets are nested (the 20 lie inside the 50, inside the 100).\n\n",
       seeds_note(cells));
-  md += sweep_markdown(table);
+  md += eval::sweep_markdown(table);
   md += "\n| training data | human demos | robot demos |\n| :--- | ---: | ---: |\n";
   for (const auto& c : cells) md += fmt::format("| {} | {} | {} |\n", c.name, c.human_demos, c.robot_demos);
   md += "\n" + setup_lines(description);
@@ -129,17 +129,17 @@ std::vector<std::string> write_cotrain_report(const std::vector<SweepCellResult>
   write_text_atomically(json_path, j.dump(2) + "\n");
   const std::string val_png = sweep_dir + "/cotrain_val.png";
   const std::string test_png = sweep_dir + "/cotrain_test.png";
-  plot_sweep(table, "val", val_png);
-  plot_sweep(table, "test", test_png);
+  eval::plot_sweep(table, "val", val_png);
+  eval::plot_sweep(table, "test", test_png);
   return {md_path, json_path, val_png, test_png};
 }
 
 std::vector<std::string> write_representation_report(const std::vector<SweepCellResult>& cells,
                                                      const SweepDescription& description,
                                                      const std::string& sweep_dir) {
-  std::vector<ResultRow> rows;
+  std::vector<eval::ResultRow> rows;
   for (const auto& c : cells) {
-    ResultRow row{c.name, {}};
+    eval::ResultRow row{c.name, {}};
     for (const auto& s : c.seeds) row.seeds.push_back(s.result);
     rows.push_back(row);
   }
@@ -149,7 +149,7 @@ std::vector<std::string> write_representation_report(const std::vector<SweepCell
       "(all human and robot training demos), {}. Rows of the paper's table that were not run show "
       "—.\n\n",
       seeds_note(cells));
-  md += representation_markdown(rows);
+  md += eval::representation_markdown(rows);
   md += "\n" + setup_lines(description);
   const std::string md_path = sweep_dir + "/representations.md";
   const std::string json_path = sweep_dir + "/representations.json";
@@ -160,4 +160,4 @@ std::vector<std::string> write_representation_report(const std::vector<SweepCell
   return {md_path, json_path};
 }
 
-}  // namespace motif::train
+}  // namespace motif::sweep

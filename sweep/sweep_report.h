@@ -12,11 +12,11 @@
 #include "eval/metrics.h"
 #include "eval/report.h"
 
-namespace motif::train {
+namespace motif::sweep {
 
 struct SweepSeedResult {
   uint64_t seed = 0;
-  SeedResult result;
+  eval::SeedResult result;
   int64_t val_n = 0;   // pairs evaluated
   int64_t test_n = 0;
 };
@@ -33,8 +33,8 @@ struct SweepCellResult {
 };
 
 // {"precision", "recall", "f1", "accuracy"}, null when undefined.
-nlohmann::json scores_to_json(const Scores& s);
-Scores scores_from_json(const nlohmann::json& j);
+nlohmann::json scores_to_json(const eval::Scores& s);
+eval::Scores scores_from_json(const nlohmann::json& j);
 
 // What the report says about the setup (one line each under the table).
 struct SweepDescription {
@@ -55,4 +55,4 @@ std::vector<std::string> write_representation_report(const std::vector<SweepCell
                                                      const SweepDescription& description,
                                                      const std::string& sweep_dir);
 
-}  // namespace motif::train
+}  // namespace motif::sweep

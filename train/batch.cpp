@@ -10,11 +10,11 @@ namespace motif::train {
 
 at::Tensor model_pixel_values(const cv::Mat& image, int64_t size) {
   cv::Mat img = image;
-  if (img.rows != size || img.cols != size) img = data::preprocess_u8(img, static_cast<int>(size));
-  return data::pixel_values(img);
+  if (img.rows != size || img.cols != size) img = processor::preprocess_u8(img, static_cast<int>(size));
+  return processor::pixel_values(img);
 }
 
-BatchBuilder::BatchBuilder(std::shared_ptr<data::Tokenizer> tokenizer, const model::LlavaConfig& config,
+BatchBuilder::BatchBuilder(std::shared_ptr<processor::Tokenizer> tokenizer, const model::LlavaConfig& config,
                            PromptSettings settings)
     : tok_(std::move(tokenizer)), config_(config), settings_(std::move(settings)) {
   zero_id_ = tok_->piece_to_id("0");
@@ -26,10 +26,10 @@ BatchBuilder::BatchBuilder(std::shared_ptr<data::Tokenizer> tokenizer, const mod
               config_.text.vocab_size);
 }
 
-data::PromptIds BatchBuilder::prompt_ids(const Example& ex) const {
-  const auto question = data::question_text(settings_.question, ex.task, ex.motion);
-  const auto prompt = data::training_prompt(settings_.system, question, ex.label ? "1" : "0");
-  return data::tokenize_prompt(*tok_, prompt, config_.image_token_index);
+processor::PromptIds BatchBuilder::prompt_ids(const Example& ex) const {
+  const auto question = processor::question_text(settings_.question, ex.task, ex.motion);
+  const auto prompt = processor::training_prompt(settings_.system, question, ex.label ? "1" : "0");
+  return processor::tokenize_prompt(*tok_, prompt, config_.image_token_index);
 }
 
 at::Tensor BatchBuilder::pixel_values(const Example& ex) const {
@@ -41,7 +41,7 @@ Batch BatchBuilder::build(const std::vector<Example>& examples) const {
   const int64_t batch = static_cast<int64_t>(examples.size());
   const int64_t image_tokens = config_.image_tokens();
   const int64_t pad = config_.pad_token_id >= 0 ? config_.pad_token_id : 0;
-  std::vector<data::PromptIds> prompts;
+  std::vector<processor::PromptIds> prompts;
   std::vector<at::Tensor> pixels, features;
   int64_t max_len = 0;
   const bool cached = examples.front().vision_features.defined();

@@ -27,7 +27,7 @@ struct Example {
 
 struct PromptSettings {
   std::string system;  // full system prompt text
-  data::QuestionTemplate question = data::QuestionTemplate::kMotif;
+  processor::QuestionTemplate question = processor::QuestionTemplate::kMotif;
   LossMode loss = LossMode::kAnswer;  // which positions the labels supervise
 };
 
@@ -42,20 +42,20 @@ struct Batch {
 // skipped; pixel_values stays undefined); none: pixel_values [B, 3, S, S]. Mixing is an error.
 class BatchBuilder {
  public:
-  BatchBuilder(std::shared_ptr<data::Tokenizer> tokenizer, const model::LlavaConfig& config,
+  BatchBuilder(std::shared_ptr<processor::Tokenizer> tokenizer, const model::LlavaConfig& config,
                PromptSettings settings);
   Batch build(const std::vector<Example>& examples) const;
   int64_t digit_id(int digit) const { return digit ? one_id_ : zero_id_; }
 
   // One example's training prompt (its label as the answer), tokenized like LLaVA.
-  data::PromptIds prompt_ids(const Example& example) const;
+  processor::PromptIds prompt_ids(const Example& example) const;
   // One example's image as CLIP pixel values [3, S, S] (resized to the model's size when needed).
   at::Tensor pixel_values(const Example& example) const;
   const model::LlavaConfig& config() const { return config_; }
   const PromptSettings& settings() const { return settings_; }
 
  private:
-  std::shared_ptr<data::Tokenizer> tok_;
+  std::shared_ptr<processor::Tokenizer> tok_;
   model::LlavaConfig config_;
   PromptSettings settings_;
   int64_t zero_id_, one_id_;

@@ -37,7 +37,7 @@ CacheFeaturesResult cache_features(model::Llava& model, const std::string& dir, 
   info.dtype = dtype;
   info.tokens = cfg.image_tokens();
   info.dim = cfg.vision.hidden_size;
-  info.vision_hash = model::vision_hash_hex(model::vision_weights_hash(*model));
+  info.vision_hash = weights::vision_hash_hex(weights::vision_weights_hash(*model));
   info.source = o.source;
 
   CacheFeaturesResult result;
@@ -132,7 +132,7 @@ data::FeatureCachePolicy feature_cache_policy(model::Llava& model, data::Feature
     p.use = data::FeatureCacheUse::kOff;
     return p;
   }
-  p.vision_hash = model::vision_hash_hex(model::vision_weights_hash(*model));
+  p.vision_hash = weights::vision_hash_hex(weights::vision_weights_hash(*model));
   p.tokens = model->config.image_tokens();
   p.dim = model->config.vision.hidden_size;
   return p;

@@ -37,7 +37,7 @@ GroupBatch build_group_batch(const BatchBuilder& builder, const std::vector<std:
   for (size_t g = 0; g < groups.size(); ++g) {
     const auto& members = groups[g];
     if (members.empty()) throw DataError(fmt::format("group {} of the batch has no prompts", g));
-    std::vector<data::PromptIds> prompts;
+    std::vector<processor::PromptIds> prompts;
     size_t common = SIZE_MAX;
     for (const auto& ex : members) {
       if (ex.task != members.front().task || ex.demo_id != members.front().demo_id) {

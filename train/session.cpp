@@ -23,19 +23,19 @@ Session open_session(const TrainConfig& cfg, const std::string& adapter_dir) {
   configure_threads(static_cast<int>(cfg.train.threads), cfg.train.bf16);  // --threads still wins
   Session s;
   s.config = cfg;
-  model::ModelSpec spec;
+  weights::ModelSpec spec;
   spec.weights = cfg.model.weights;
   spec.config = !cfg.model.config.empty() ? cfg.model.config : cfg.model.preset;
   spec.vision = cfg.model.vision;
   spec.dtype = cfg.model.dtype == WeightsDtype::kBF16 ? at::kBFloat16 : at::kFloat;
   if (!spec.weights.empty()) {
-    auto loaded = model::load_model(spec);
+    auto loaded = weights::load_model(spec);
     s.model_config = loaded.config;
     s.model = loaded.model;
   } else {
-    s.model_config = model::resolve_config(spec);
+    s.model_config = weights::resolve_config(spec);
     s.model = model::Llava(s.model_config, at::TensorOptions().dtype(spec.dtype));
-    model::init_random_weights(s.model, static_cast<uint64_t>(cfg.model.init_seed));
+    weights::init_random_weights(s.model, static_cast<uint64_t>(cfg.model.init_seed));
     log_info("model: {} randomly initialised (seed {}), no pretrained weights", s.model_config.name,
              cfg.model.init_seed);
   }
@@ -48,10 +48,10 @@ Session open_session(const TrainConfig& cfg, const std::string& adapter_dir) {
     lc.validate(cfg.source_file + ": lora");
     s.adapter = lora::inject_lora(s.model, lc, cfg.train.seed);
   }
-  s.tokenizer = data::Tokenizer::load(resolve_shipped(cfg.tokenizer));
+  s.tokenizer = processor::Tokenizer::load(resolve_shipped(cfg.tokenizer));
   s.builder = std::make_unique<BatchBuilder>(
       s.tokenizer, s.model_config,
-      PromptSettings{data::system_prompt(cfg.data.system_prompt), cfg.data.question, cfg.train.loss});
+      PromptSettings{processor::system_prompt(cfg.data.system_prompt), cfg.data.question, cfg.train.loss});
   return s;
 }
 
@@ -134,7 +134,7 @@ Session open_run(const std::string& run_dir, bool best) {
   const auto best_trained = run_dir + "/best/trainable.safetensors";
   const auto trained = best && std::filesystem::exists(best_trained) ? best_trained : run_dir + "/trainable.safetensors";
   if (std::filesystem::exists(trained)) {
-    auto f = model::SafetensorsFile::open(trained);
+    auto f = weights::SafetensorsFile::open(trained);
     auto params = s.model->named_parameters(/*recurse=*/true);
     at::NoGradGuard no_grad;
     for (const auto& [name, info] : f->tensors()) {

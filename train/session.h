@@ -21,7 +21,7 @@ struct Session {
   model::LlavaConfig model_config;
   model::Llava model{nullptr};
   std::optional<lora::Adapter> adapter;
-  std::shared_ptr<data::Tokenizer> tokenizer;
+  std::shared_ptr<processor::Tokenizer> tokenizer;
   std::unique_ptr<BatchBuilder> builder;
 
   // (name, tensor) of everything that trains: adapter keys for LoRA, canonical names otherwise.

@@ -92,8 +92,8 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
     r.get("train_split", c.data.train_split);
     r.get("val_split", c.data.val_split);
     r.get("shuffle_buffer", c.data.shuffle_buffer);
-    r.get_enum("system_prompt", c.data.system_prompt, data::kSystemPrompts);
-    r.get_enum("question", c.data.question, data::kQuestionTemplates);
+    r.get_enum("system_prompt", c.data.system_prompt, processor::kSystemPrompts);
+    r.get_enum("question", c.data.question, processor::kQuestionTemplates);
     r.get_enum("use_feature_cache", c.data.use_feature_cache, data::kFeatureCacheUses);
     r.reject_unknown();
   }
@@ -176,8 +176,8 @@ std::string to_yaml(const TrainConfig& c) {
     << c.data.shards << YAML::Key << "train_split" << YAML::Value << c.data.train_split << YAML::Key
     << "val_split" << YAML::Value << c.data.val_split << YAML::Key << "shuffle_buffer" << YAML::Value
     << c.data.shuffle_buffer << YAML::Key << "system_prompt" << YAML::Value
-    << enum_name(c.data.system_prompt, data::kSystemPrompts) << YAML::Key << "question" << YAML::Value
-    << enum_name(c.data.question, data::kQuestionTemplates) << YAML::Key << "use_feature_cache" << YAML::Value
+    << enum_name(c.data.system_prompt, processor::kSystemPrompts) << YAML::Key << "question" << YAML::Value
+    << enum_name(c.data.question, processor::kQuestionTemplates) << YAML::Key << "use_feature_cache" << YAML::Value
     << enum_name(c.data.use_feature_cache, data::kFeatureCacheUses) << YAML::EndMap;
   e << YAML::Key << "train" << YAML::Value << YAML::BeginMap << YAML::Key << "batch_mode" << YAML::Value
     << enum_name(c.train.batch_mode, kBatchModes) << YAML::Key << "batch_size" << YAML::Value

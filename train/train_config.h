@@ -80,8 +80,8 @@ struct DataSection {
   std::string train_split = "train";
   std::string val_split = "val";
   int64_t shuffle_buffer = 1024;
-  data::SystemPrompt system_prompt = data::SystemPrompt::kCuriousUser;
-  data::QuestionTemplate question = data::QuestionTemplate::kMotif;
+  processor::SystemPrompt system_prompt = processor::SystemPrompt::kCuriousUser;
+  processor::QuestionTemplate question = processor::QuestionTemplate::kMotif;
   // Cached vision features (motif cache-features): auto = use them when every shard has a cache of
   // the session's vision weights, off = always run the tower, require = error without a cache.
   data::FeatureCacheUse use_feature_cache = data::FeatureCacheUse::kAuto;

@@ -64,7 +64,7 @@ class Trainer {
       best_metric_ = state.at("best_metric").get<double>();
     }
     stream_->restore(data::StreamState::from_json(state.at("stream").dump()));
-    auto tensors = model::SafetensorsFile::open(latest + "/trainable.safetensors");
+    auto tensors = weights::SafetensorsFile::open(latest + "/trainable.safetensors");
     at::NoGradGuard no_grad;
     for (auto& [name, t] : session_.trainable) {
       MOTIF_CHECK(tensors->contains(name), "{}/trainable.safetensors: missing \"{}\"", latest, name);
@@ -201,7 +201,7 @@ class Trainer {
     std::vector<std::pair<std::string, at::Tensor>> tensors;
     for (auto& [name, t] : session_.trainable) tensors.emplace_back(name, t.detach());
     if (with_rng) tensors.emplace_back("rng.cpu", at::detail::getDefaultCPUGenerator().get_state());
-    model::write_safetensors(path, tensors, {{"producer", "motif train"}});
+    weights::write_safetensors(path, tensors, {{"producer", "motif train"}});
   }
 
   void save_checkpoint() {

@@ -9,14 +9,14 @@
 #include "weights/safetensors.h"
 #include "weights/tensor_source.h"
 
-namespace motif::model {
+namespace motif::weights {
 namespace fs = std::filesystem;
 
-LlavaConfig resolve_config(const ModelSpec& spec) {
-  if (!spec.config.empty()) return load_config(spec.config);
+model::LlavaConfig resolve_config(const ModelSpec& spec) {
+  if (!spec.config.empty()) return model::load_config(spec.config);
   const fs::path w(spec.weights);
   const fs::path dir = fs::is_directory(w) ? w : w.parent_path();
-  if (fs::exists(dir / "config.json")) return load_hf_config((dir / "config.json").string());
+  if (fs::exists(dir / "config.json")) return model::load_hf_config((dir / "config.json").string());
   throw ConfigError(fmt::format("{}: no config.json beside the weights; pass --config "
                                 "(config.json, a YAML file or a preset: tiny, small, llava-1.5-7b)",
                                 spec.weights));
@@ -25,7 +25,7 @@ LlavaConfig resolve_config(const ModelSpec& spec) {
 LoadedModel load_model(const ModelSpec& spec) {
   LoadedModel out;
   out.config = resolve_config(spec);
-  out.model = Llava(out.config, at::TensorOptions().dtype(spec.dtype));
+  out.model = model::Llava(out.config, at::TensorOptions().dtype(spec.dtype));
   std::vector<std::shared_ptr<TensorSource>> sources{open_tensor_source(spec.weights)};
   if (!spec.vision.empty()) sources.push_back(open_tensor_source(spec.vision));
   out.report = load_weights(*out.model, out.config, *combine_sources(sources), {spec.dtype, {}});
@@ -33,7 +33,7 @@ LoadedModel load_model(const ModelSpec& spec) {
   return out;
 }
 
-void save_checkpoint(Llava& model, const LlavaConfig& config, const std::string& dir,
+void save_checkpoint(model::Llava& model, const model::LlavaConfig& config, const std::string& dir,
                      c10::ScalarType dtype, const std::map<std::string, std::string>& metadata) {
   write_directory_atomically(dir, [&](const std::string& tmp) {
     std::vector<std::pair<std::string, at::Tensor>> tensors;
@@ -41,11 +41,11 @@ void save_checkpoint(Llava& model, const LlavaConfig& config, const std::string&
       tensors.emplace_back(item.key(), item.value().detach().to(dtype));
     }
     write_safetensors(tmp + "/model.safetensors", tensors, metadata);
-    write_text_atomically(tmp + "/config.json", to_hf_config_json(config));
+    write_text_atomically(tmp + "/config.json", model::to_hf_config_json(config));
   });
 }
 
-ParamCounts count_parameters(Llava& model) {
+ParamCounts count_parameters(model::Llava& model) {
   ParamCounts c;
   for (const auto& item : model->named_parameters(/*recurse=*/true)) {
     const auto& n = item.key();
@@ -57,14 +57,14 @@ ParamCounts count_parameters(Llava& model) {
   return c;
 }
 
-int64_t full_vision_tower_parameters(const ClipVisionConfig& v) {
+int64_t full_vision_tower_parameters(const model::ClipVisionConfig& v) {
   const int64_t d = v.hidden_size, m = v.intermediate_size;
   const int64_t per_layer = 4 * (d * d + d) + 2 * 2 * d + (m * d + m) + (d * m + d);
   const int64_t embeddings = d + d * v.num_channels * v.patch_size * v.patch_size + (v.num_patches() + 1) * d;
   return embeddings + 2 * d /*pre_layrnorm*/ + v.num_hidden_layers * per_layer + 2 * d /*post_layernorm*/;
 }
 
-void init_random_weights(Llava& model, uint64_t seed) {
+void init_random_weights(model::Llava& model, uint64_t seed) {
   at::NoGradGuard no_grad;
   auto gen = at::make_generator<at::CPUGeneratorImpl>(seed);
   auto ends = [](const std::string& s, const std::string& x) {
@@ -90,4 +90,4 @@ void init_random_weights(Llava& model, uint64_t seed) {
   }
 }
 
-}  // namespace motif::model
+}  // namespace motif::weights

@@ -9,11 +9,11 @@
 #include "model/llava.h"
 #include "weights/weight_loader.h"
 
-namespace motif::model {
+namespace motif::weights {
 
 struct LoadedModel {
-  LlavaConfig config;
-  Llava model{nullptr};
+  model::LlavaConfig config;
+  model::Llava model{nullptr};
   LoadReport report;
 };
 
@@ -28,10 +28,10 @@ struct ModelSpec {
 LoadedModel load_model(const ModelSpec& spec);
 
 // The config for a spec without loading weights (for tools that only need shapes).
-LlavaConfig resolve_config(const ModelSpec& spec);
+model::LlavaConfig resolve_config(const ModelSpec& spec);
 
 // Writes <dir>/model.safetensors + <dir>/config.json atomically (temp folder, then rename).
-void save_checkpoint(Llava& model, const LlavaConfig& config, const std::string& dir,
+void save_checkpoint(model::Llava& model, const model::LlavaConfig& config, const std::string& dir,
                      c10::ScalarType dtype, const std::map<std::string, std::string>& metadata = {});
 
 // Parameter counts per part, from shapes (works on a model built on the meta device).
@@ -41,12 +41,12 @@ struct ParamCounts {
   int64_t language = 0;
   int64_t total() const { return vision + projector + language; }
 };
-ParamCounts count_parameters(Llava& model);
+ParamCounts count_parameters(model::Llava& model);
 // The full tower as checkpoints hold it (all layers + post_layernorm), from the config alone.
-int64_t full_vision_tower_parameters(const ClipVisionConfig& vision);
+int64_t full_vision_tower_parameters(const model::ClipVisionConfig& vision);
 
 // Random initialisation for generated models (tests, the embedded demo): N(0, 0.02) weights,
 // N(0, 1/sqrt(fan_in)) for attention q/k, projector and lm_head, norms 1, biases 0.
-void init_random_weights(Llava& model, uint64_t seed);
+void init_random_weights(model::Llava& model, uint64_t seed);
 
-}  // namespace motif::model
+}  // namespace motif::weights

@@ -17,7 +17,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 
-namespace motif::model {
+namespace motif::weights {
 namespace {
 
 constexpr uint64_t kMaxHeaderSize = 100'000'000;  // safetensors MAX_HEADER_SIZE
@@ -273,4 +273,4 @@ void write_safetensors(const std::string& path,
   });
 }
 
-}  // namespace motif::model
+}  // namespace motif::weights

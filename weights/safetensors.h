@@ -14,7 +14,7 @@
 #include <utility>
 #include <vector>
 
-namespace motif::model {
+namespace motif::weights {
 
 struct TensorInfo {
   std::string name;
@@ -64,4 +64,4 @@ void write_safetensors(const std::string& path,
                        const std::vector<std::pair<std::string, at::Tensor>>& tensors,
                        std::map<std::string, std::string> metadata = {});
 
-}  // namespace motif::model
+}  // namespace motif::weights

@@ -12,7 +12,7 @@
 #include "common/error.h"
 #include "weights/safetensors.h"
 
-namespace motif::model {
+namespace motif::weights {
 namespace fs = std::filesystem;
 namespace {
 
@@ -214,4 +214,4 @@ std::shared_ptr<TensorSource> combine_sources(std::vector<std::shared_ptr<Tensor
   return std::make_shared<CombinedSource>(std::move(sources));
 }
 
-}  // namespace motif::model
+}  // namespace motif::weights

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace motif::model {
+namespace motif::weights {
 
 class TensorSource {
  public:
@@ -32,4 +32,4 @@ std::shared_ptr<TensorSource> open_tensor_source(const std::string& path);
 // Union of several sources; a name present in two sources is an error naming both files.
 std::shared_ptr<TensorSource> combine_sources(std::vector<std::shared_ptr<TensorSource>> sources);
 
-}  // namespace motif::model
+}  // namespace motif::weights

@@ -10,7 +10,7 @@
 #include "common/hashing.h"
 #include "model/llava.h"
 
-namespace motif::model {
+namespace motif::weights {
 namespace {
 
 // Word-at-a-time 64-bit hash: each 8-byte little-endian word is xored in and mixed with the
@@ -48,7 +48,7 @@ class Hasher {
 
 }  // namespace
 
-uint64_t vision_weights_hash(LlavaImpl& model) {
+uint64_t vision_weights_hash(model::LlavaImpl& model) {
   const auto& c = model.config;
   Hasher h;
   h.text("motif.vision_weights_hash.v1");
@@ -79,4 +79,4 @@ uint64_t vision_weights_hash(LlavaImpl& model) {
 
 std::string vision_hash_hex(uint64_t hash) { return hex64(hash); }
 
-}  // namespace motif::model
+}  // namespace motif::weights

@@ -13,12 +13,14 @@
 #include <string>
 
 namespace motif::model {
-
 class LlavaImpl;
+}  // namespace motif::model
 
-uint64_t vision_weights_hash(LlavaImpl& model);
+namespace motif::weights {
+
+uint64_t vision_weights_hash(model::LlavaImpl& model);
 
 // 16 lowercase hex digits (how shards store it: /features/vision_features attr vision_hash).
 std::string vision_hash_hex(uint64_t hash);
 
-}  // namespace motif::model
+}  // namespace motif::weights

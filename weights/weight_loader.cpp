@@ -9,7 +9,7 @@
 #include "common/error.h"
 #include "model/module_util.h"
 
-namespace motif::model {
+namespace motif::weights {
 namespace {
 
 // CLIP encoder layers at or past `used` are never computed (feature layer -2 skips the last).
@@ -28,7 +28,7 @@ std::string list(const std::vector<std::string>& items, size_t max_items = 25) {
 
 }  // namespace
 
-LoadReport load_weights(torch::nn::Module& model, const LlavaConfig& config,
+LoadReport load_weights(torch::nn::Module& model, const model::LlavaConfig& config,
                         const TensorSource& source, const LoadOptions& options) {
   LoadReport report;
   const auto names = source.names();
@@ -101,4 +101,4 @@ LoadReport load_weights(torch::nn::Module& model, const LlavaConfig& config,
   return report;
 }
 
-}  // namespace motif::model
+}  // namespace motif::weights

@@ -13,7 +13,7 @@
 #include "weights/tensor_source.h"
 #include "weights/weight_names.h"
 
-namespace motif::model {
+namespace motif::weights {
 
 struct LoadOptions {
   // Parameters take this dtype; tensors already in it are used zero-copy (mmap'd safetensors).
@@ -28,7 +28,7 @@ struct LoadReport {
   std::vector<std::string> skipped;  // checkpoint names knowingly unused
 };
 
-LoadReport load_weights(torch::nn::Module& model, const LlavaConfig& config,
+LoadReport load_weights(torch::nn::Module& model, const model::LlavaConfig& config,
                         const TensorSource& source, const LoadOptions& options = {});
 
-}  // namespace motif::model
+}  // namespace motif::weights

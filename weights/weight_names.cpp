@@ -2,7 +2,7 @@
 
 #include <utility>
 
-namespace motif::model {
+namespace motif::weights {
 namespace {
 
 bool starts_with(const std::string& s, const std::string& p) { return s.rfind(p, 0) == 0; }
@@ -94,4 +94,4 @@ std::string original_llava_name(const std::string& canonical) {
   return canonical;
 }
 
-}  // namespace motif::model
+}  // namespace motif::weights

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace motif::model {
+namespace motif::weights {
 
 enum class Layout { kLlavaHf, kLlavaHfNew, kOriginalLlava, kClipOnly, kUnknown };
 
@@ -32,4 +32,4 @@ bool is_known_unused(const std::string& canonical);
 // Reverse map for writing original-LLaVA names (used by tests and `motif convert --layout`).
 std::string original_llava_name(const std::string& canonical);
 
-}  // namespace motif::model
+}  // namespace motif::weights

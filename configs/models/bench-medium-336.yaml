@@ -1,4 +1,4 @@
-# Architecture of the `medium-336` benchmark (configs/bench/medium-336.yaml, issue #6): vision hidden 256,
+# Architecture of the `medium-336` benchmark (configs/bench/medium-336.yaml): vision hidden 256,
 # 4 layers, 4 heads, MLP 1024, image 336, patch 14 (576 image tokens); text hidden 512, 4 layers, 8 heads,
 # MLP 1376; vocabulary 576 (the fixture tokenizer's 512 pieces + <image>=512 + <pad>=513, padded).
 name: bench-medium-336

@@ -9,7 +9,7 @@
 #include "common/error.h"
 #include "tests/support/test_support.h"
 
-namespace motif::train {
+namespace motif::bench {
 namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
@@ -31,7 +31,7 @@ TEST(BenchConfig, OverridesReachTheBenchPartAndTheRunPartIsARunConfig) {
   EXPECT_EQ(medium.bench.group, 11);
   EXPECT_EQ(medium.run.source_file, path);
   // The same file as a run config: its bench mapping is not the run's business.
-  EXPECT_NO_THROW(load_train_config(path));
+  EXPECT_NO_THROW(train::load_train_config(path));
 }
 
 TEST(BenchConfig, BenchKeysAreStrict) {
@@ -48,4 +48,4 @@ TEST(BenchConfig, BenchKeysAreStrict) {
 }
 
 }  // namespace
-}  // namespace motif::train
+}  // namespace motif::bench

@@ -5,7 +5,7 @@
 #include "model/config.h"
 #include "tests/support/test_support.h"
 
-namespace motif::train {
+namespace motif::bench {
 namespace {
 
 model::LlavaConfig tiny() { return model::load_hf_config(test::fixture("hf-tiny/config.json")); }
@@ -132,4 +132,4 @@ TEST(StepFlops, CheckpointedLayersCountTheirRecomputedForward) {
 }
 
 }  // namespace
-}  // namespace motif::train
+}  // namespace motif::bench

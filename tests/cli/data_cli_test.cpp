@@ -33,11 +33,11 @@ std::vector<int64_t> run_tokenize(const std::string& model,
 
 TEST(CliData, TokenizePrintsLlavaIds) {
   const std::string model = test::fixture("hf-tiny/tokenizer/tokenizer.model");
-  const auto tok = data::Tokenizer::load(model);
+  const auto tok = processor::Tokenizer::load(model);
   const std::string text = "USER: <image>\nIs the arm moving? ASSISTANT: 1</s>";
   const auto ids = run_tokenize(model, text);
   EXPECT_THAT(ids, ElementsAreArray(tok->encode_with_image(text)));
-  EXPECT_EQ(std::count(ids.begin(), ids.end(), data::kImageTokenIndex), 1);
+  EXPECT_EQ(std::count(ids.begin(), ids.end(), processor::kImageTokenIndex), 1);
   EXPECT_EQ(ids.back(), 2);
   EXPECT_THAT(run_tokenize(model, text, " --image-token-id 512"),
               ElementsAreArray(tok->encode_with_image(text, 512)));
@@ -59,9 +59,9 @@ TEST(CliData, PreprocessWritesGoldenTensors) {
                                        " --size 28 --out " + out_path,
                                    &out);
   ASSERT_EQ(rc, 0) << out;
-  auto written = model::SafetensorsFile::open(out_path);
+  auto written = weights::SafetensorsFile::open(out_path);
   auto golden =
-      model::SafetensorsFile::open(test::fixture("hf-tiny/preprocess_golden.safetensors"));
+      weights::SafetensorsFile::open(test::fixture("hf-tiny/preprocess_golden.safetensors"));
   EXPECT_EQ(written->info("resized_u8").dtype, "U8");
   EXPECT_EQ(written->info("pixel_values").dtype, "F32");
   EXPECT_TRUE(test::all_close("resized_u8",

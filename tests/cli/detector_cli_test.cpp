@@ -140,7 +140,7 @@ TEST_F(DetectorCli, ScorePrintsOneRowPerMotionAndJsonMatchesScoreBatch) {
     ex.image = img;
     ex.task = kTask;
     ex.motion = motions[i];
-    const auto direct = score_batch(session.model, *session.builder, session.builder->build({ex}));
+    const auto direct = eval::score_batch(session.model, *session.builder, session.builder->build({ex}));
     EXPECT_NEAR(p1, direct[0].p1, 1e-6) << motions[i];
     EXPECT_NEAR(diff, direct[0].logit_diff, 1e-5) << motions[i];
   }

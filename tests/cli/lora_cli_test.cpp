@@ -13,7 +13,7 @@ using ::testing::HasSubstr;
 struct CliLora : ::testing::Test {
   std::string dir = test::temp_dir("cli_lora");
   std::string adapter = test_util::peft_fixture_folder("cli_lora");
-  std::shared_ptr<model::SafetensorsFile> gold =
+  std::shared_ptr<weights::SafetensorsFile> gold =
       test_util::open_fixture("hf-tiny/golden_lora.safetensors");
   at::Tensor mask =
       test_util::open_fixture("hf-tiny/golden.safetensors")->tensor("merged_attention_mask");
@@ -36,7 +36,7 @@ TEST_F(CliLora, ForwardWithAdapterAndGradsMatchesPeft) {
           forward(test::fixture("hf-tiny"), "--adapter " + adapter + " --grads", out_path), &log),
       0)
       << log;
-  auto out = model::SafetensorsFile::open(out_path);
+  auto out = weights::SafetensorsFile::open(out_path);
   EXPECT_TRUE(test::all_close("logits",
                               real_rows(out->tensor("logits"), mask),
                               real_rows(gold->tensor("logits"), mask),
@@ -65,7 +65,7 @@ TEST_F(CliLora, GradsWithoutLabelsOrAdapterIsAnError) {
   // Inputs without labels.
   auto in = test_util::open_fixture("hf-tiny/inputs.safetensors");
   const auto no_labels = dir + "/no_labels.safetensors";
-  model::write_safetensors(no_labels,
+  weights::write_safetensors(no_labels,
                            {{"input_ids", in->tensor("input_ids")},
                             {"attention_mask", in->tensor("attention_mask")},
                             {"pixel_values", in->tensor("pixel_values")}});
@@ -89,13 +89,13 @@ TEST_F(CliLora, MergeThenForwardEqualsAdapterForward) {
                                  adapter,
                                  dir);
   ASSERT_EQ(test::run_command(merge, &log), 0) << log;
-  auto merged = model::SafetensorsFile::open(dir + "/merged/model.safetensors");
+  auto merged = weights::SafetensorsFile::open(dir + "/merged/model.safetensors");
   for (const auto& item : merged->tensors())
     EXPECT_EQ(item.first.find("lora_"), std::string::npos) << item.first;
   EXPECT_EQ(merged->tensors().size(), test_util::load_tiny()->named_parameters().size());
   ASSERT_EQ(test::run_command(forward(dir + "/merged", "", dir + "/m.safetensors"), &log), 0)
       << log;
-  auto out = model::SafetensorsFile::open(dir + "/m.safetensors");
+  auto out = weights::SafetensorsFile::open(dir + "/m.safetensors");
   EXPECT_TRUE(test::all_close("merged logits",
                               real_rows(out->tensor("logits"), mask),
                               real_rows(gold->tensor("logits"), mask),
@@ -103,7 +103,7 @@ TEST_F(CliLora, MergeThenForwardEqualsAdapterForward) {
   EXPECT_TRUE(test::rel_close("merged loss", out->tensor("loss"), gold->tensor("loss"), 1e-4));
   // bf16 output stores BF16 tensors.
   ASSERT_EQ(test::run_command(merge + "_bf16 --dtype bf16", &log), 0) << log;
-  EXPECT_EQ(model::SafetensorsFile::open(dir + "/merged_bf16/model.safetensors")
+  EXPECT_EQ(weights::SafetensorsFile::open(dir + "/merged_bf16/model.safetensors")
                 ->info("language_model.model.layers.0.self_attn.q_proj.weight")
                 .dtype,
             "BF16");

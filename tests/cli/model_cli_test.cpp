@@ -21,8 +21,8 @@ void expect_forward_matches_golden(const std::string& model_arg) {
   const auto cmd = fmt::format("{} forward --model {} --inputs {} --out {}", test::motif_binary(),
                                model_arg, test::fixture("hf-tiny/inputs.safetensors"), out_path);
   ASSERT_EQ(test::run_command(cmd, &log), 0) << log;
-  auto out = model::SafetensorsFile::open(out_path);
-  auto golden = model::SafetensorsFile::open(test::fixture("hf-tiny/golden.safetensors"));
+  auto out = weights::SafetensorsFile::open(out_path);
+  auto golden = weights::SafetensorsFile::open(test::fixture("hf-tiny/golden.safetensors"));
   const auto mask = golden->tensor("merged_attention_mask");
   EXPECT_EQ(out->info("logits").dtype, "F32");
   EXPECT_TRUE(test::all_close("logits", real_rows(out->tensor("logits"), mask),
@@ -54,7 +54,7 @@ TEST(Cli, ConvertThenForwardMatchesGolden) {
   // bf16 conversion stores BF16 tensors.
   ASSERT_EQ(test::run_command(fmt::format("{} convert --in {} --out {}/bf16 --dtype bf16", test::motif_binary(),
                                           test::fixture("hf-tiny"), dir), &log), 0) << log;
-  auto f = model::SafetensorsFile::open(dir + "/bf16/model.safetensors");
+  auto f = weights::SafetensorsFile::open(dir + "/bf16/model.safetensors");
   EXPECT_EQ(f->info("language_model.lm_head.weight").dtype, "BF16");
 }
 
@@ -63,7 +63,7 @@ TEST(Cli, BadInputsGiveClearErrorsAndNonZeroExit) {
   std::string log;
   EXPECT_NE(test::run_command(fmt::format("{} forward --model {}/nope --inputs x --out y", test::motif_binary(), dir), &log), 0);
   EXPECT_THAT(log, HasSubstr("nope"));
-  model::write_safetensors(dir + "/in.safetensors", {{"input_ids", torch::ones({1, 3}, torch::kLong)}});
+  weights::write_safetensors(dir + "/in.safetensors", {{"input_ids", torch::ones({1, 3}, torch::kLong)}});
   EXPECT_NE(test::run_command(fmt::format("{} forward --model {} --inputs {}/in.safetensors --out {}/o.safetensors",
                                           test::motif_binary(), test::fixture("hf-tiny"), dir, dir), &log), 0);
   EXPECT_THAT(log, HasSubstr("missing tensor \"attention_mask\""));

@@ -43,10 +43,10 @@ TEST(ShippedConfigs, EveryOneLoads) {
     SCOPED_TRACE(file.string());
     const auto kind = file.parent_path().filename().string();
     if (kind == "ablations") {
-      EXPECT_NO_THROW(load_sweep_config(file.string()));
+      EXPECT_NO_THROW(sweep::load_sweep_config(file.string()));
       ++sweeps;
     } else if (kind == "bench") {
-      const auto b = load_bench_config(file.string());
+      const auto b = bench::load_bench_config(file.string());
       EXPECT_NO_THROW(model_of(b.run).validate());
       ++benches;
     } else if (YAML::LoadFile(file.string())["model"]) {
@@ -72,7 +72,7 @@ TEST(ShippedConfigs, EveryOneLoads) {
 // The 7B-width bench: LLaVA-1.5-7B's widths and full tower with 4 decoder layers, on the MotIF
 // recipe's LoRA and precision.
 TEST(ShippedConfigs, SevenBWidthBenchIsTheRecipeOnFourLayers) {
-  const auto c = load_bench_config(test::repo_root() + "/configs/bench/7b-4layers.yaml").run;
+  const auto c = bench::load_bench_config(test::repo_root() + "/configs/bench/7b-4layers.yaml").run;
   const auto recipe = load_train_config(test::repo_root() + "/configs/motif-llava-1.5-7b.yaml");
   const auto m = model_of(c);
   const auto full = model::load_config("llava-1.5-7b");

@@ -32,11 +32,11 @@ TEST(ModelEmbedders, FramesAreMeanPooledTowerFeatures) {
   cv::Mat img(40, 60, CV_8UC3);
   cv::randu(img, 0, 255);
   const auto got = e.frames(img);
-  model::ModelSpec spec;
+  weights::ModelSpec spec;
   spec.weights = test::fixture("hf-tiny");
-  auto m = model::load_model(spec);
+  auto m = weights::load_model(spec);
   at::NoGradGuard no_grad;
-  auto expected = m.model->vision_features(pixel_values(preprocess_u8(img, 28)).unsqueeze(0)).mean(1).squeeze(0);
+  auto expected = m.model->vision_features(processor::pixel_values(processor::preprocess_u8(img, 28)).unsqueeze(0)).mean(1).squeeze(0);
   expected = expected / expected.norm();
   ASSERT_EQ(got.size(), 32u);  // vision hidden of hf-tiny
   EXPECT_NEAR(norm_of(got), 1.0, 1e-5);
@@ -52,10 +52,10 @@ TEST(ModelEmbedders, TextsAreMeanPooledTokenEmbeddings) {
   const std::vector<std::string> docs = {"move to the left", "make a circle clockwise"};
   const auto rows = e.texts(docs);
   ASSERT_EQ(rows.size(), 2u);
-  auto tok = Tokenizer::load(tok_path);
-  model::ModelSpec spec;
+  auto tok = processor::Tokenizer::load(tok_path);
+  weights::ModelSpec spec;
   spec.weights = test::fixture("hf-tiny");
-  auto m = model::load_model(spec);
+  auto m = weights::load_model(spec);
   at::NoGradGuard no_grad;
   for (size_t i = 0; i < docs.size(); ++i) {
     auto v = m.model->language_model->embed(at::tensor(tok->encode(docs[i], false), at::kLong)).mean(0);

@@ -16,7 +16,7 @@
 #include "train/session.h"
 #include "weights/safetensors.h"
 
-namespace motif::train {
+namespace motif::eval {
 namespace {
 
 // Per-sample logits tolerance of the fixture README (atol 1e-4 on logits): the difference of two
@@ -24,9 +24,9 @@ namespace {
 constexpr double kLogitTol = 1e-4;
 
 struct Goldens {
-  std::shared_ptr<model::SafetensorsFile> inputs = model::SafetensorsFile::open(test::fixture("hf-tiny/inputs.safetensors"));
-  std::shared_ptr<model::SafetensorsFile> golden = model::SafetensorsFile::open(test::fixture("hf-tiny/golden.safetensors"));
-  std::shared_ptr<data::Tokenizer> tok = data::Tokenizer::load(test::fixture("hf-tiny/tokenizer/tokenizer.model"));
+  std::shared_ptr<weights::SafetensorsFile> inputs = weights::SafetensorsFile::open(test::fixture("hf-tiny/inputs.safetensors"));
+  std::shared_ptr<weights::SafetensorsFile> golden = weights::SafetensorsFile::open(test::fixture("hf-tiny/golden.safetensors"));
+  std::shared_ptr<processor::Tokenizer> tok = processor::Tokenizer::load(test::fixture("hf-tiny/tokenizer/tokenizer.model"));
   int64_t zero_id = tok->piece_to_id("0"), one_id = tok->piece_to_id("1");
 
   // Merged position whose logits predict the answer digit, per sample.
@@ -57,18 +57,18 @@ double softmax_p1(double l0, double l1) {
   return e1 / (e0 + e1);
 }
 
-Session tiny_session() {
-  TrainConfig c;
+train::Session tiny_session() {
+  train::TrainConfig c;
   c.source_file = "<test>";
   c.model.weights = test::fixture("hf-tiny/model.safetensors");
   c.model.config = test::fixture("hf-tiny/config.json");
   c.tokenizer = test::fixture("hf-tiny/tokenizer/tokenizer.model");
   c.data.shards = "-";
-  c.data.system_prompt = data::SystemPrompt::kCuriousHuman;  // what inputs.safetensors uses
-  c.data.question = data::QuestionTemplate::kFixturePlaceholder;
+  c.data.system_prompt = processor::SystemPrompt::kCuriousHuman;  // what inputs.safetensors uses
+  c.data.question = processor::QuestionTemplate::kFixturePlaceholder;
   c.lora.enabled = false;
   c.validate();
-  auto s = open_session(c);
+  auto s = train::open_session(c);
   s.model->eval();
   return s;
 }
@@ -109,7 +109,7 @@ TEST(DetectorReadOut, ScoreBatchOnHfTinyMatchesGoldenLogits) {
   const auto expected = score_answer_logits(g.answer_logits(), g.zero_id, g.one_id);
 
   // 1. The fixture's own input tensors, answer positions from the golden merged labels.
-  Batch batch;
+  train::Batch batch;
   batch.inputs = {g.inputs->tensor("input_ids"), g.inputs->tensor("attention_mask"), g.inputs->tensor("labels"),
                   g.inputs->tensor("pixel_values"), {}};
   batch.answer_positions = at::tensor(g.answer_positions(), at::kLong);
@@ -126,8 +126,8 @@ TEST(DetectorReadOut, ScoreBatchOnHfTinyMatchesGoldenLogits) {
   std::smatch m;
   const std::string p0 = prompts[0].get<std::string>();
   ASSERT_TRUE(std::regex_search(p0, m, std::regex("The robot is asked to (.*)\\. The motion is: (.*)\\. Does")));
-  Example ex;
-  ex.image = data::load_rgb(test::fixture("hf-tiny/images/input0_random_40x32.png"));
+  train::Example ex;
+  ex.image = processor::load_rgb(test::fixture("hf-tiny/images/input0_random_40x32.png"));
   ex.task = m[1];
   ex.motion = m[2];
   ex.label = 1;
@@ -147,4 +147,4 @@ TEST(DetectorReadOut, ScoreBatchOnHfTinyMatchesGoldenLogits) {
 }
 
 }  // namespace
-}  // namespace motif::train
+}  // namespace motif::eval

@@ -7,7 +7,7 @@
 
 #include "eval/metrics.h"
 
-namespace motif::train::test {
+namespace motif::eval::test {
 
 // pick:  labels 1 1 1 0 0 0, p1 .9 .7 .3 .6 .2 .5   -> TP 2, FN 1, FP 1, TN 2 (0.5 is a tie -> 0)
 // shake: all negative, no positive prediction        -> TN 2; precision, recall, F1 undefined
@@ -30,4 +30,4 @@ inline std::vector<std::string> hand_categories() {
   return {"pick", "shake", "wave", "stir", "empty"};
 }
 
-}  // namespace motif::train::test
+}  // namespace motif::eval::test

@@ -9,7 +9,7 @@
 #include "common/error.h"
 #include "tests/eval/metrics_fixture.h"
 
-namespace motif::train {
+namespace motif::eval {
 namespace {
 
 using ::testing::HasSubstr;
@@ -258,4 +258,4 @@ TEST(AveragePrecision, RejectsUnsortedCurve) {
 }
 
 }  // namespace
-}  // namespace motif::train
+}  // namespace motif::eval

@@ -14,7 +14,7 @@
 #include "common/error.h"
 #include "tests/support/test_support.h"
 
-namespace motif::train {
+namespace motif::eval {
 namespace {
 
 using ::testing::HasSubstr;
@@ -195,4 +195,4 @@ TEST(PlotSweep, SolidHumanPlusRobotAndDashedRobotOnly) {
 }
 
 }  // namespace
-}  // namespace motif::train
+}  // namespace motif::eval

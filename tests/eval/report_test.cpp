@@ -14,7 +14,7 @@
 #include "tests/eval/metrics_fixture.h"
 #include "tests/support/test_support.h"
 
-namespace motif::train {
+namespace motif::eval {
 namespace {
 
 using ::testing::HasSubstr;
@@ -208,4 +208,4 @@ TEST(RepresentationMarkdown, CanonicalOrderThenExtras) {
 }
 
 }  // namespace
-}  // namespace motif::train
+}  // namespace motif::eval

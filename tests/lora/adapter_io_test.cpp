@@ -33,7 +33,7 @@ TEST(AdapterIo, SaveLoadSaveIsByteStable) {
   auto adapter = load_adapter(test_util::peft_fixture_folder("io"), model);
   save_adapter(dir + "/a", adapter, model);
   // Keys, dtypes and shapes exactly as PEFT wrote them; metadata only format=pt.
-  auto ours = model::SafetensorsFile::open(dir + "/a/adapter_model.safetensors");
+  auto ours = weights::SafetensorsFile::open(dir + "/a/adapter_model.safetensors");
   auto peft = test_util::open_fixture("hf-tiny/lora_adapter.safetensors");
   ASSERT_EQ(ours->tensors().size(), peft->tensors().size());
   for (const auto& [name, info] : peft->tensors()) {
@@ -43,7 +43,7 @@ TEST(AdapterIo, SaveLoadSaveIsByteStable) {
     EXPECT_TRUE(torch::equal(ours->tensor(name), peft->tensor(name))) << name;
   }
   EXPECT_EQ(ours->metadata(), (std::map<std::string, std::string>{{"format", "pt"}}));
-  auto proj = model::SafetensorsFile::open(dir + "/a/non_lora_trainables.safetensors");
+  auto proj = weights::SafetensorsFile::open(dir + "/a/non_lora_trainables.safetensors");
   EXPECT_TRUE(proj->contains("base_model.model.multi_modal_projector.linear_1.weight"));
   EXPECT_EQ(proj->tensors().size(), 4u);
 
@@ -86,7 +86,7 @@ std::string edited_folder(
   for (const auto& item : f->tensors())
     tensors.emplace_back(item.first, f->tensor(item.first).clone());
   edit(tensors);
-  model::write_safetensors(dir + "/adapter_model.safetensors", tensors);
+  weights::write_safetensors(dir + "/adapter_model.safetensors", tensors);
   return dir;
 }
 

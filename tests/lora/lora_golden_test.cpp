@@ -16,7 +16,7 @@ using test_util::real_rows;
 
 struct LoraGolden : ::testing::Test {
   model::Llava model = test_util::load_tiny();
-  std::shared_ptr<model::SafetensorsFile> gold =
+  std::shared_ptr<weights::SafetensorsFile> gold =
       test_util::open_fixture("hf-tiny/golden_lora.safetensors");
   at::Tensor mask =
       test_util::open_fixture("hf-tiny/golden.safetensors")->tensor("merged_attention_mask");

@@ -15,8 +15,8 @@ namespace motif::model {
 namespace {
 
 struct Golden {
-  std::shared_ptr<SafetensorsFile> inputs = SafetensorsFile::open(test::fixture("hf-tiny/inputs.safetensors"));
-  std::shared_ptr<SafetensorsFile> golden = SafetensorsFile::open(test::fixture("hf-tiny/golden.safetensors"));
+  std::shared_ptr<weights::SafetensorsFile> inputs = weights::SafetensorsFile::open(test::fixture("hf-tiny/inputs.safetensors"));
+  std::shared_ptr<weights::SafetensorsFile> golden = weights::SafetensorsFile::open(test::fixture("hf-tiny/golden.safetensors"));
   at::Tensor in(const std::string& n) const { return inputs->tensor(n); }
   at::Tensor gold(const std::string& n) const { return golden->tensor(n); }
 };
@@ -24,7 +24,7 @@ struct Golden {
 Llava load_tiny(const std::string& checkpoint_rel) {
   auto config = load_hf_config(test::fixture("hf-tiny/config.json"));
   Llava model(config, at::TensorOptions().dtype(at::kFloat));
-  load_weights(*model, config, *open_tensor_source(test::fixture(checkpoint_rel)));
+  weights::load_weights(*model, config, *weights::open_tensor_source(test::fixture(checkpoint_rel)));
   model->eval();
   return model;
 }

@@ -126,7 +126,7 @@ void expect_shared_equals_plain(Llava& model, const Case& cs, double tol, size_t
 Llava fixture_model() {
   auto config = load_hf_config(test::fixture("hf-tiny/config.json"));
   Llava model(config, at::TensorOptions().dtype(at::kFloat));
-  load_weights(*model, config, *open_tensor_source(test::fixture("hf-tiny/model.safetensors")));
+  weights::load_weights(*model, config, *weights::open_tensor_source(test::fixture("hf-tiny/model.safetensors")));
   return model;
 }
 
@@ -168,7 +168,7 @@ Llava random_gqa_model(uint64_t seed) {
   config.text.num_hidden_layers = 3;
   config.text.intermediate_size = 96;
   Llava model(config, at::TensorOptions().dtype(at::kFloat));
-  init_random_weights(model, seed);
+  weights::init_random_weights(model, seed);
   for (auto& p : model->parameters()) p.requires_grad_(true);
   model->train();
   return model;

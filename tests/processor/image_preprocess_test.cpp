@@ -15,7 +15,7 @@
 #include "tests/support/test_support.h"
 #include "weights/safetensors.h"
 
-namespace motif::data {
+namespace motif::processor {
 namespace {
 
 using ::testing::HasSubstr;
@@ -26,8 +26,8 @@ const std::vector<std::string> kImages = {"img0_landscape_400x300",
                                           "input0_random_40x32",
                                           "input1_random_30x45"};
 
-std::shared_ptr<model::SafetensorsFile> golden() {
-  return model::SafetensorsFile::open(test::fixture("hf-tiny/preprocess_golden.safetensors"));
+std::shared_ptr<weights::SafetensorsFile> golden() {
+  return weights::SafetensorsFile::open(test::fixture("hf-tiny/preprocess_golden.safetensors"));
 }
 
 cv::Mat load_fixture_image(const std::string& name) {
@@ -155,4 +155,4 @@ TEST(ImagePreprocess, CorruptImageIsDataErrorNamingFile) {
 }
 
 }  // namespace
-}  // namespace motif::data
+}  // namespace motif::processor

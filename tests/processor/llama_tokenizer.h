@@ -21,13 +21,13 @@ inline const char* kFetchTokenizerHint =
     "---> HINT: run scripts/fetch_llama_tokenizer.sh to fetch the LLaMA tokenizer";
 
 // The real tokenizer, or nullptr after recording a test failure with the fetch hint.
-inline std::shared_ptr<data::Tokenizer> load_llama_tokenizer() {
+inline std::shared_ptr<processor::Tokenizer> load_llama_tokenizer() {
   const std::string path = llama_tokenizer_path();
   if (!std::filesystem::exists(path)) {
     ADD_FAILURE() << "missing real tokenizer " << path << "\n" << kFetchTokenizerHint;
     return nullptr;
   }
-  return data::Tokenizer::load(path);
+  return processor::Tokenizer::load(path);
 }
 
 }  // namespace motif::test

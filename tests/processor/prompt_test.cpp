@@ -15,7 +15,7 @@
 #include "tests/support/test_support.h"
 #include "weights/safetensors.h"
 
-namespace motif::data {
+namespace motif::processor {
 namespace {
 
 using ::testing::ElementsAreArray;
@@ -127,7 +127,7 @@ TEST(Prompt, FixtureInputsRebuilt) {
   // inputs.safetensors: ids from tokenizer_image_token with <image> = 512, right-padded; its
   // labels keep only the answer digit. Its prompt strings are in __metadata__["prompts"].
   auto tok = Tokenizer::load(test::fixture("hf-tiny/tokenizer/tokenizer.model"));
-  auto file = model::SafetensorsFile::open(test::fixture("hf-tiny/inputs.safetensors"));
+  auto file = weights::SafetensorsFile::open(test::fixture("hf-tiny/inputs.safetensors"));
   const auto prompts = nlohmann::json::parse(file->metadata().at("prompts"));
   const std::string& system = system_prompt(SystemPrompt::kCuriousHuman);
   const std::vector<std::string> rebuilt{
@@ -165,4 +165,4 @@ TEST(Prompt, MissingSupervisedTailIsDataError) {
 }
 
 }  // namespace
-}  // namespace motif::data
+}  // namespace motif::processor

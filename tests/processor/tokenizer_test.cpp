@@ -15,7 +15,7 @@
 #include "tests/processor/llama_tokenizer.h"
 #include "tests/support/test_support.h"
 
-namespace motif::data {
+namespace motif::processor {
 namespace {
 
 using ::testing::ElementsAreArray;
@@ -142,4 +142,4 @@ TEST(Tokenizer, IdOutOfRangeIsDataError) {
 }
 
 }  // namespace
-}  // namespace motif::data
+}  // namespace motif::processor

@@ -20,16 +20,16 @@ namespace motif::lora::test_util {
 inline model::Llava load_tiny(c10::ScalarType dtype = at::kFloat) {
   auto config = model::load_hf_config(test::fixture("hf-tiny/config.json"));
   model::Llava m(config, at::TensorOptions().dtype(dtype));
-  model::load_weights(*m,
+  weights::load_weights(*m,
                       config,
-                      *model::open_tensor_source(test::fixture("hf-tiny/model.safetensors")),
+                      *weights::open_tensor_source(test::fixture("hf-tiny/model.safetensors")),
                       {dtype, {}});
   m->eval();
   return m;
 }
 
-inline std::shared_ptr<model::SafetensorsFile> open_fixture(const std::string& rel) {
-  return model::SafetensorsFile::open(test::fixture(rel));
+inline std::shared_ptr<weights::SafetensorsFile> open_fixture(const std::string& rel) {
+  return weights::SafetensorsFile::open(test::fixture(rel));
 }
 
 inline model::LlavaInputs tiny_inputs() {

@@ -11,7 +11,7 @@
 #include "common/error.h"
 #include "sweep/robot_subsets.h"
 
-namespace motif::train {
+namespace motif::sweep {
 namespace {
 using ::testing::HasSubstr;
 
@@ -115,4 +115,4 @@ TEST(RobotSubsets, TooManyRobotDemosIsAnError) {
 }
 
 }  // namespace
-}  // namespace motif::train
+}  // namespace motif::sweep

@@ -15,7 +15,7 @@
 #include "sweep/sweep_report.h"
 #include "tests/support/test_support.h"
 
-namespace motif::train {
+namespace motif::sweep {
 namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
@@ -126,8 +126,8 @@ TEST(SweepConfig, RepresentationsDefaultToThePaperList) {
   EXPECT_FALSE(c.data.manifests.at(0).split.has_value());
 }
 
-Scores scores(double p, double r) {
-  Scores s;
+eval::Scores scores(double p, double r) {
+  eval::Scores s;
   s.precision = p;
   s.recall = r;
   return s;
@@ -196,4 +196,4 @@ TEST(SweepReport, RepresentationTableInPaperOrder) {
 }
 
 }  // namespace
-}  // namespace motif::train
+}  // namespace motif::sweep

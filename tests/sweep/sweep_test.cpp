@@ -12,7 +12,7 @@
 #include "common/atomic_file.h"
 #include "tests/support/test_support.h"
 
-namespace motif::train {
+namespace motif::sweep {
 namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
@@ -141,4 +141,4 @@ TEST_F(SweepTest, UnfinishedCellIsRedoneAndChangedConfigRefused) {
 }
 
 }  // namespace
-}  // namespace motif::train
+}  // namespace motif::sweep

@@ -134,23 +134,23 @@ struct FeatureCacheTest : ::testing::Test {
 
 TEST_F(FeatureCacheTest, VisionHashIdentifiesTheTowerWeights) {
   auto a = tiny_session(base_shards(), 1), b = tiny_session(base_shards(), 1), c = tiny_session(base_shards(), 2);
-  const uint64_t ha = model::vision_weights_hash(*a.model);
-  EXPECT_EQ(ha, model::vision_weights_hash(*b.model));
-  EXPECT_NE(ha, model::vision_weights_hash(*c.model)) << "another init seed must give another hash";
-  EXPECT_EQ(model::vision_hash_hex(ha).size(), 16u);
+  const uint64_t ha = weights::vision_weights_hash(*a.model);
+  EXPECT_EQ(ha, weights::vision_weights_hash(*b.model));
+  EXPECT_NE(ha, weights::vision_weights_hash(*c.model)) << "another init seed must give another hash";
+  EXPECT_EQ(weights::vision_hash_hex(ha).size(), 16u);
   {  // one element of one tensor changes the hash
     at::NoGradGuard no_grad;
     auto w = b.model->vision_model->position_embedding;
     w.view(-1)[7] += 1e-6f;
   }
-  EXPECT_NE(ha, model::vision_weights_hash(*b.model));
+  EXPECT_NE(ha, weights::vision_weights_hash(*b.model));
   {  // dtype is part of the identity (train.bf16 casts the frozen tower)
     at::NoGradGuard no_grad;
     for (auto& p : c.model->vision_model->parameters()) p.set_data(p.to(at::kBFloat16));
   }
-  const uint64_t hc_bf16 = model::vision_weights_hash(*c.model);
+  const uint64_t hc_bf16 = weights::vision_weights_hash(*c.model);
   auto c2 = tiny_session(base_shards(), 2);
-  EXPECT_NE(hc_bf16, model::vision_weights_hash(*c2.model));
+  EXPECT_NE(hc_bf16, weights::vision_weights_hash(*c2.model));
 }
 
 // train.bf16: the frozen linears' weights become bf16, every other frozen tensor (norms,
@@ -182,7 +182,7 @@ TEST_F(FeatureCacheTest, Bf16SessionHasBf16FrozenLinearsAndFp32EverythingElse) {
     EXPECT_GT(fp32_frozen, 0) << "norms and embeddings stay fp32";
     ASSERT_FALSE(s.trainable.empty());
     for (const auto& [name, t] : s.trainable) EXPECT_EQ(t.scalar_type(), at::kFloat) << stored << ": " << name;
-    EXPECT_NE(model::vision_weights_hash(*s.model), model::vision_weights_hash(*tiny_session(base_shards(), 1).model));
+    EXPECT_NE(weights::vision_weights_hash(*s.model), weights::vision_weights_hash(*tiny_session(base_shards(), 1).model));
   }
 }
 
@@ -291,9 +291,9 @@ TEST_F(FeatureCacheTest, EvalP1EqualsWithoutTheCache) {
   cache_features(s.model, dir, cache_options("f32"));
   s.model->eval();
   if (s.adapter) s.adapter->set_training(false);
-  const auto with = evaluate_shards(s.model, *s.builder, dir, "val", 8, 0, {},
+  const auto with = eval::evaluate_shards(s.model, *s.builder, dir, "val", 8, 0, {},
                                     policy_of(s, data::FeatureCacheUse::kRequire));
-  const auto without = evaluate_shards(s.model, *s.builder, dir, "val", 8, 0, {},
+  const auto without = eval::evaluate_shards(s.model, *s.builder, dir, "val", 8, 0, {},
                                        policy_of(s, data::FeatureCacheUse::kOff));
   ASSERT_EQ(with.size(), without.size());
   ASSERT_GT(with.size(), 0u);

@@ -70,8 +70,8 @@ TEST(GroupBatch, SplitScoresEqualThePairsPath) {
   ASSERT_FALSE(test::SynthShards::path().empty());
   auto s = tiny_session();
   s.model->eval();
-  const auto pairs = evaluate_shards(s.model, *s.builder, test::SynthShards::path(), "val", 16, 0, {}, {}, false);
-  const auto groups = evaluate_shards(s.model, *s.builder, test::SynthShards::path(), "val", 16, 0, {}, {}, true);
+  const auto pairs = eval::evaluate_shards(s.model, *s.builder, test::SynthShards::path(), "val", 16, 0, {}, {}, false);
+  const auto groups = eval::evaluate_shards(s.model, *s.builder, test::SynthShards::path(), "val", 16, 0, {}, {}, true);
   ASSERT_EQ(pairs.size(), groups.size());
   ASSERT_GE(pairs.size(), 11u);
   for (size_t i = 0; i < pairs.size(); ++i) {
@@ -80,7 +80,7 @@ TEST(GroupBatch, SplitScoresEqualThePairsPath) {
     EXPECT_NEAR(pairs[i].p1, groups[i].p1, 1e-5) << i;
   }
   const auto cut = static_cast<int64_t>(pairs.size()) - 1;  // inside the last group
-  const auto some = evaluate_shards(s.model, *s.builder, test::SynthShards::path(), "val", 4, cut, {}, {}, true);
+  const auto some = eval::evaluate_shards(s.model, *s.builder, test::SynthShards::path(), "val", 4, cut, {}, {}, true);
   EXPECT_EQ(static_cast<int64_t>(some.size()), cut);
 }
 

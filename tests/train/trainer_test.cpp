@@ -239,7 +239,7 @@ TEST_F(TrainerTest, Bf16FrozenWeightsKeepFp32MastersAndLearn) {
   const auto l = losses(run);
   ASSERT_EQ(l.size(), 40u);
   EXPECT_LT(mean(l, l.size() - 10, l.size()), 0.5 * mean(l, 0, 5));
-  auto adapter = model::SafetensorsFile::open(run + "/adapter/adapter_model.safetensors");
+  auto adapter = weights::SafetensorsFile::open(run + "/adapter/adapter_model.safetensors");
   for (const auto& [name, info] : adapter->tensors()) EXPECT_EQ(info.dtype, "F32") << name;
 }
 

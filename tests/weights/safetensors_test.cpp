@@ -8,7 +8,7 @@
 #include "common/error.h"
 #include "tests/support/test_support.h"
 
-namespace motif::model {
+namespace motif::weights {
 namespace {
 using ::testing::HasSubstr;
 
@@ -113,4 +113,4 @@ TEST(Safetensors, LyingHeaderIsRejected) {
 }
 
 }  // namespace
-}  // namespace motif::model
+}  // namespace motif::weights

@@ -12,7 +12,7 @@
 #include "weights/tensor_source.h"
 #include "weights/weight_loader.h"
 
-namespace motif::model {
+namespace motif::weights {
 namespace {
 using ::testing::HasSubstr;
 
@@ -24,8 +24,8 @@ std::vector<std::pair<std::string, at::Tensor>> fixture_tensors() {
 }
 
 std::string load_error(const std::string& path) {
-  auto config = load_hf_config(test::fixture("hf-tiny/config.json"));
-  Llava model(config, at::TensorOptions().dtype(at::kFloat));
+  auto config = model::load_hf_config(test::fixture("hf-tiny/config.json"));
+  model::Llava model(config, at::TensorOptions().dtype(at::kFloat));
   try {
     load_weights(*model, config, *open_tensor_source(path));
   } catch (const WeightError& e) {
@@ -106,8 +106,8 @@ TEST(WeightLoader, SeparateVisionCheckpointCompletesOriginalLayout) {
 TEST(ParamCounts, Llava7bFromShapesMatchesSpec) {
   // spec §9.1: vision 303,507,456 (290,909,184 used), projector 20,979,712,
   // LLM 6,738,415,616, total 7,062,902,784 — built on the meta device, nothing allocated.
-  auto config = load_config("llava-1.5-7b");
-  Llava meta(config, at::TensorOptions().dtype(at::kFloat).device(at::kMeta));
+  auto config = model::load_config("llava-1.5-7b");
+  model::Llava meta(config, at::TensorOptions().dtype(at::kFloat).device(at::kMeta));
   const auto c = count_parameters(meta);
   EXPECT_EQ(c.vision, 290909184);
   EXPECT_EQ(c.projector, 20979712);
@@ -124,4 +124,4 @@ TEST(ParamCounts, InspectCommandPrintsTheTotal) {
 }
 
 }  // namespace
-}  // namespace motif::model
+}  // namespace motif::weights
