@@ -12,6 +12,8 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 
 option(MOTIF_PCH "Precompile <torch/torch.h> once and share it" ON)
+option(MOTIF_UNITY_BUILD "Compile each library's torch-including sources as unity batches" ON)
+set(MOTIF_UNITY_BATCH_SIZE 8 CACHE STRING "Sources per unity batch (MOTIF_UNITY_BUILD)")
 option(MOTIF_TEST_O0 "Compile the tests' own code at -O0 (the libraries they test keep -O2)" ON)
 option(MOTIF_WERROR "Treat warnings in our code as errors" OFF)
 

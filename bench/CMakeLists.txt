@@ -2,4 +2,4 @@
 motif_library(motif_bench
   SRCS bench_config.cpp bench.cpp step_flops.cpp gemm_peak.cpp op_profile.cpp
   DEPS motif_train motif_kernels motif_common)
-set_source_files_properties(step_flops.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_torch_free(step_flops.cpp)

@@ -9,7 +9,8 @@ add_executable(motif
 target_link_libraries(motif PRIVATE motif_sweep motif_bench motif_eval motif_train motif_data motif_processor
                       motif_lora motif_weights motif_model motif_kernels motif_common CLI11::CLI11 motif_warnings)
 motif_use_pch(motif)
-set_source_files_properties(${MOTIF_TORCH_FREE_CLI_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_unity(motif)
+motif_torch_free(${MOTIF_TORCH_FREE_CLI_SRCS})
 # tcmalloc: fresh fp32 matmul outputs are slow under glibc malloc here (first-touch page faults,
 # ~20% of a training step measured with perf); --no-as-needed keeps it although no symbol is named.
 find_library(TCMALLOC_MINIMAL NAMES tcmalloc_minimal libtcmalloc_minimal.so.4 REQUIRED)

@@ -29,9 +29,25 @@ function(motif_use_pch target)
   motif_share_pch(${target} MOTIF_PCH_OWNER)
 endfunction()
 
+# motif_unity(TARGET): with MOTIF_UNITY_BUILD, the target's torch-including sources compile as
+# unity batches of MOTIF_UNITY_BATCH_SIZE files: each batch loads the ~560 MB precompiled header
+# and instantiates torch's templates once instead of once per file.
+function(motif_unity target)
+  if(MOTIF_UNITY_BUILD)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${MOTIF_UNITY_BATCH_SIZE})
+  endif()
+endfunction()
+
+# motif_torch_free(SRCS ...): sources that include no torch header compile on their own, without
+# the torch precompiled header (a few seconds each instead of ~10 s for loading it).
+function(motif_torch_free)
+  set_source_files_properties(${ARGN} PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
+endfunction()
+
 function(motif_library name)
   cmake_parse_arguments(ARG "NO_PCH" "" "SRCS;DEPS" ${ARGN})
   add_library(${name} STATIC ${ARG_SRCS})
+  motif_unity(${name})
   target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
   # OpenMP (PUBLIC: every user compiles with it too): at::parallel_for in our code then splits
   # over ATen's threads (libtorch's libgomp), and the PCH's flags match every target reusing it.

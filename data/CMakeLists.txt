@@ -11,4 +11,4 @@ motif_library(motif_data
   SRCS ${MOTIF_DATA_TORCH_FREE_SRCS} model_embedders.cpp
   DEPS motif_processor motif_weights motif_common fmt::fmt nlohmann_json::nlohmann_json hdf5::hdf5_cpp hdf5::hdf5
        opencv_core opencv_imgproc opencv_imgcodecs opencv_video opencv_videoio Threads::Threads)
-set_source_files_properties(${MOTIF_DATA_TORCH_FREE_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_torch_free(${MOTIF_DATA_TORCH_FREE_SRCS})

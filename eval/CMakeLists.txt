@@ -4,4 +4,4 @@ set(MOTIF_EVAL_TORCH_FREE_SRCS metrics.cpp report.cpp plot.cpp)
 motif_library(motif_eval
   SRCS ${MOTIF_EVAL_TORCH_FREE_SRCS} detector.cpp evaluation.cpp in_run_evaluator.cpp
   DEPS motif_train motif_common fmt::fmt nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
-set_source_files_properties(${MOTIF_EVAL_TORCH_FREE_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_torch_free(${MOTIF_EVAL_TORCH_FREE_SRCS})

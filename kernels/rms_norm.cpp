@@ -41,7 +41,7 @@ float inverse_rms(const float* x, int64_t d, float eps) {
 }
 
 // Rows per parallel task (and per partial sum of dW).
-constexpr int64_t kRowGrain = 128;
+constexpr int64_t kNormRowGrain = 128;
 
 struct RmsNormFunction : public torch::autograd::Function<RmsNormFunction> {
   // x [rows, d] contiguous fp32, weight [d] fp32.
@@ -51,7 +51,7 @@ struct RmsNormFunction : public torch::autograd::Function<RmsNormFunction> {
     auto inv = at::empty({rows}, x.options());
     const float *xp = x.data_ptr<float>(), *w = weight.data_ptr<float>();
     float *yp = y.data_ptr<float>(), *ip = inv.data_ptr<float>();
-    at::parallel_for(0, rows, kRowGrain, [&](int64_t begin, int64_t end) {
+    at::parallel_for(0, rows, kNormRowGrain, [&](int64_t begin, int64_t end) {
       for (int64_t r = begin; r < end; ++r) {
         const float* xr = xp + r * d;
         float* yr = yp + r * d;
@@ -76,7 +76,7 @@ struct RmsNormFunction : public torch::autograd::Function<RmsNormFunction> {
     if (ctx->needs_input_grad(0)) {
       dx = at::empty_like(x);
       float* dp = dx.data_ptr<float>();
-      at::parallel_for(0, rows, kRowGrain, [&](int64_t begin, int64_t end) {
+      at::parallel_for(0, rows, kNormRowGrain, [&](int64_t begin, int64_t end) {
         std::vector<float> dn(static_cast<size_t>(d));
         for (int64_t r = begin; r < end; ++r) {
           const float *xr = xp + r * d, *gr = gp + r * d;
@@ -91,12 +91,12 @@ struct RmsNormFunction : public torch::autograd::Function<RmsNormFunction> {
     if (ctx->needs_input_grad(1)) {
       // Partial sums over fixed chunks of rows (in parallel), added in chunk order: the same bits
       // on any thread count.
-      const int64_t chunks = (rows + kRowGrain - 1) / kRowGrain;
+      const int64_t chunks = (rows + kNormRowGrain - 1) / kNormRowGrain;
       std::vector<double> partial(static_cast<size_t>(chunks * d), 0.0);
       at::parallel_for(0, chunks, 1, [&](int64_t begin, int64_t end) {
         for (int64_t c = begin; c < end; ++c) {
           double* acc = partial.data() + c * d;
-          for (int64_t r = c * kRowGrain; r < std::min(rows, (c + 1) * kRowGrain); ++r) {
+          for (int64_t r = c * kNormRowGrain; r < std::min(rows, (c + 1) * kNormRowGrain); ++r) {
             const float *xr = xp + r * d, *gr = gp + r * d;
             const float k = ip[r];
             for (int64_t i = 0; i < d; ++i) acc[i] += static_cast<double>(gr[i]) * (xr[i] * k);

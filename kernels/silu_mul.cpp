@@ -15,7 +15,7 @@ using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
 
 // Rows per parallel task ([N, 1376] at the bench's shapes: 8 rows ≈ 11k elements).
-constexpr int64_t kRowGrain = 8;
+constexpr int64_t kSiluRowGrain = 8;
 
 struct SiluMulFunction : public torch::autograd::Function<SiluMulFunction> {
   static at::Tensor forward(AutogradContext* ctx, const at::Tensor& gate, const at::Tensor& up) {
@@ -24,7 +24,7 @@ struct SiluMulFunction : public torch::autograd::Function<SiluMulFunction> {
     const float *g = gate.data_ptr<float>(), *u = up.data_ptr<float>();
     float* out = h.data_ptr<float>();
     const int64_t gs = gate.stride(0), us = up.stride(0);
-    parallel_rows(rows, kRowGrain, [&](int64_t r) { vec::silu_mul(g + r * gs, u + r * us, out + r * width, width); });
+    parallel_rows(rows, kSiluRowGrain, [&](int64_t r) { vec::silu_mul(g + r * gs, u + r * us, out + r * width, width); });
     ctx->save_for_backward({gate, up});
     return h;
   }
@@ -37,14 +37,14 @@ struct SiluMulFunction : public torch::autograd::Function<SiluMulFunction> {
     const float *g = gate.data_ptr<float>(), *u = up.data_ptr<float>(), *d = dh.data_ptr<float>();
     float *dg = dgate.data_ptr<float>(), *du = dup.data_ptr<float>();
     const int64_t gs = gate.stride(0), us = up.stride(0);
-    parallel_rows(rows, kRowGrain, [&](int64_t r) {
+    parallel_rows(rows, kSiluRowGrain, [&](int64_t r) {
       vec::silu_mul_backward(d + r * width, g + r * gs, u + r * us, dg + r * width, du + r * width, width);
     });
     return {dgate, dup};
   }
 };
 
-bool rows_contiguous(const at::Tensor& x) { return x.dim() == 2 && x.stride(1) == 1; }
+bool is_row_major_matrix(const at::Tensor& x) { return x.dim() == 2 && x.stride(1) == 1; }
 
 }  // namespace
 
@@ -56,8 +56,8 @@ at::Tensor silu_mul(const at::Tensor& gate, const at::Tensor& up) {
   }
   const auto width = gate.size(-1);
   auto g = gate.reshape({-1, width}), u = up.reshape({-1, width});
-  if (!rows_contiguous(g)) g = g.contiguous();
-  if (!rows_contiguous(u)) u = u.contiguous();
+  if (!is_row_major_matrix(g)) g = g.contiguous();
+  if (!is_row_major_matrix(u)) u = u.contiguous();
   auto h = SiluMulFunction::apply(g, u);  // [N, F]
   return gate.dim() == 2 ? h : h.view(gate.sizes());
 }

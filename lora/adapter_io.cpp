@@ -10,6 +10,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/log.h"
+#include "common/strings.h"
 #include "lora/inject.h"
 #include "model/module_util.h"
 #include "weights/safetensors.h"
@@ -22,11 +23,6 @@ namespace fs = std::filesystem;
 namespace {
 
 const std::string kPeftPrefix = "base_model.model.";
-
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() &&
-         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
 
 std::vector<std::pair<std::string, at::Tensor>> projector_tensors(model::Llava& model) {
   std::vector<std::pair<std::string, at::Tensor>> out;

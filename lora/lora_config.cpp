@@ -8,15 +8,11 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/strings.h"
 
 namespace motif::lora {
 namespace {
 using nlohmann::json;
-
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() &&
-         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
 
 // A key that must hold `expected` (or be absent / null) for this port to load the adapter.
 void reject_unless(const json& j,

@@ -21,4 +21,4 @@ motif_library(motif_processor
   DEPS motif_common ${TORCH_LIBRARIES} opencv_core opencv_imgproc fmt::fmt ${CMAKE_DL_LIBS})
 target_include_directories(motif_processor PRIVATE ${MOTIF_PROCESSOR_GENERATED})
 add_dependencies(motif_processor motif_spm_shim)
-set_source_files_properties(${MOTIF_PROCESSOR_TORCH_FREE_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_torch_free(${MOTIF_PROCESSOR_TORCH_FREE_SRCS})

@@ -4,4 +4,4 @@ set(MOTIF_SWEEP_TORCH_FREE_SRCS robot_subsets.cpp sweep_config.cpp sweep_report.
 motif_library(motif_sweep
   SRCS ${MOTIF_SWEEP_TORCH_FREE_SRCS} sweep.cpp
   DEPS motif_eval motif_train motif_data motif_common nlohmann_json::nlohmann_json yaml-cpp)
-set_source_files_properties(${MOTIF_SWEEP_TORCH_FREE_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_torch_free(${MOTIF_SWEEP_TORCH_FREE_SRCS})

@@ -15,7 +15,7 @@ motif_test_code(motif_test_support)
 
 # One binary per room; tests/<room>/ holds the tests of <room>/ (tests/cli/ the subcommands).
 set(MOTIF_COMMON_TEST_SRCS common/hashing_test.cpp common/install_paths_test.cpp)
-set_source_files_properties(${MOTIF_COMMON_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_torch_free(${MOTIF_COMMON_TEST_SRCS})
 motif_test(common_tests SRCS ${MOTIF_COMMON_TEST_SRCS} DEPS motif_common)
 
 motif_test(kernels_tests
@@ -39,7 +39,7 @@ motif_test(processor_tests
   DEPS motif_processor motif_weights nlohmann_json::nlohmann_json opencv_imgcodecs)
 
 set(MOTIF_DATA_TEST_SRCS data/representation_test.cpp data/negatives_test.cpp data/shards_test.cpp data/manifest_test.cpp)
-set_source_files_properties(${MOTIF_DATA_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_torch_free(${MOTIF_DATA_TEST_SRCS})
 motif_test(data_tests
   SRCS ${MOTIF_DATA_TEST_SRCS} data/model_embedders_test.cpp
   DEPS motif_data motif_weights)
@@ -50,13 +50,13 @@ motif_test(train_tests
   DEPS motif_eval motif_train)
 
 set(MOTIF_EVAL_TEST_SRCS eval/metrics_test.cpp eval/report_test.cpp eval/plot_test.cpp)
-set_source_files_properties(${MOTIF_EVAL_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_torch_free(${MOTIF_EVAL_TEST_SRCS})
 motif_test(eval_tests
   SRCS ${MOTIF_EVAL_TEST_SRCS} eval/detector_test.cpp
   DEPS motif_eval motif_train)
 
 set(MOTIF_SWEEP_TEST_SRCS sweep/robot_subsets_test.cpp sweep/sweep_config_test.cpp)
-set_source_files_properties(${MOTIF_SWEEP_TEST_SRCS} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_torch_free(${MOTIF_SWEEP_TEST_SRCS})
 motif_test(sweep_tests
   SRCS ${MOTIF_SWEEP_TEST_SRCS} sweep/sweep_test.cpp
   DEPS motif_sweep)

@@ -4,4 +4,4 @@ motif_library(motif_train
        trainer.cpp
   DEPS motif_data motif_processor motif_lora motif_weights motif_model motif_common
        nlohmann_json::nlohmann_json yaml-cpp)
-set_source_files_properties(train_config.cpp schedule.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+motif_torch_free(train_config.cpp schedule.cpp)

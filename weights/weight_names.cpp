@@ -2,13 +2,10 @@
 
 #include <utility>
 
+#include "common/strings.h"
+
 namespace motif::weights {
 namespace {
-
-bool starts_with(const std::string& s, const std::string& p) { return s.rfind(p, 0) == 0; }
-bool ends_with(const std::string& s, const std::string& x) {
-  return s.size() >= x.size() && s.compare(s.size() - x.size(), x.size(), x) == 0;
-}
 
 // (checkpoint prefix, canonical prefix), longest first where prefixes nest.
 const std::vector<std::pair<std::string, std::string>>& prefix_rules() {
