@@ -1,8 +1,7 @@
 // motif rank --run RUN | --model M --adapter A  --task T --motion M --demos DIR
 //            [--representation R] [--top K] [--out FILE.csv|FILE.md] [--strict]
 // Scores every demo of DIR (each sub-folder that is a demo folder, each image file) against one
-// motion description and ranks them by P(1) and by logit("1") - logit("0"). The MotIF appendix
-// ranks by both: P(1) saturates at 1 for confident positives, the logit difference keeps ordering.
+// motion description and ranks them by P(1) and by logit("1") - logit("0") (eval/ranking.h).
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -17,7 +16,7 @@
 #include "common/error.h"
 #include "common/log.h"
 #include "eval/detector.h"
-#include "eval/report.h"
+#include "eval/ranking.h"
 
 namespace motif::cli {
 namespace {
@@ -32,12 +31,6 @@ struct RankOptions {
 struct Candidate {
   std::string name, path;
   bool is_demo = false;
-};
-
-struct Row {
-  Candidate item;
-  eval::Scored score;
-  int64_t rank_p1 = 0, rank_logit = 0;
 };
 
 // Demo folders and image files of `dir`, by name; anything else is reported and left out.
@@ -61,33 +54,6 @@ std::vector<Candidate> list_candidates(const std::string& dir) {
     throw DataError(fmt::format("rank: no demo folders (frames/, video.mp4, last.png or trajectory.json inside) "
                                 "or image files in '{}'",
                                 dir));
-  }
-  return out;
-}
-
-// Competition ranks ("1224") of `key` over rows sorted so that `key` does not increase.
-template <typename Key>
-void assign_ranks(std::vector<Row*>& order, Key key, int64_t Row::*field) {
-  for (size_t i = 0; i < order.size(); ++i) {
-    order[i]->*field = (i > 0 && key(*order[i]) == key(*order[i - 1])) ? order[i - 1]->*field
-                                                                        : static_cast<int64_t>(i) + 1;
-  }
-}
-
-std::string markdown_table(const std::vector<Row>& rows) {
-  std::string out = "| rank | demo | P(1) | logit diff | rank by logit diff |\n|---:|---|---:|---:|---:|\n";
-  for (const auto& r : rows) {
-    out += fmt::format("| {} | {} | {:.4f} | {:+.3f} | {} |\n", r.rank_p1, eval::markdown_cell(r.item.name), r.score.p1,
-                       r.score.logit_diff, r.rank_logit);
-  }
-  return out;
-}
-
-std::string csv_table(const std::vector<Row>& rows) {
-  std::string out = "rank,demo,p1,logit_diff,rank_logit_diff,kind,path\n";
-  for (const auto& r : rows) {
-    out += fmt::format("{},{},{:.17g},{:.17g},{},{},{}\n", r.rank_p1, eval::csv_field(r.item.name), r.score.p1,
-                       r.score.logit_diff, r.rank_logit, r.item.is_demo ? "demo" : "image", eval::csv_field(r.item.path));
   }
   return out;
 }
@@ -116,7 +82,7 @@ Action register_rank(CLI::App& app) {
     InputRenderer renderer(resolve_scoring_inputs(session, *in));
     log_info("rank: {} candidates in {} ({})", candidates.size(), o->demos, renderer.inputs().origin);
 
-    std::vector<Row> rows;
+    std::vector<eval::RankedCandidate> rows;
     int64_t skipped = 0;
     const auto t0 = std::chrono::steady_clock::now();
     auto last_report = t0;
@@ -142,7 +108,9 @@ Action register_rank(CLI::App& app) {
       }
       if (!batch.empty()) {
         const auto scored = eval::score_examples(session.model, *session.builder, batch, in->batch_size);
-        for (size_t i = 0; i < scored.size(); ++i) rows.push_back({items[i], scored[i]});
+        for (size_t i = 0; i < scored.size(); ++i) {
+          rows.push_back({items[i].name, items[i].path, items[i].is_demo, scored[i].p1, scored[i].logit_diff});
+        }
       }
       const auto now = std::chrono::steady_clock::now();
       const int64_t done = std::min(total, from + in->batch_size);
@@ -156,29 +124,15 @@ Action register_rank(CLI::App& app) {
     }
     if (rows.empty()) throw DataError(fmt::format("rank: none of the {} candidates in '{}' could be scored", total, o->demos));
 
-    std::vector<Row*> order;
-    for (auto& r : rows) order.push_back(&r);
-    std::sort(order.begin(), order.end(), [](const Row* a, const Row* b) {
-      return a->score.logit_diff != b->score.logit_diff ? a->score.logit_diff > b->score.logit_diff
-                                                        : a->item.name < b->item.name;
-    });
-    assign_ranks(order, [](const Row& r) { return r.score.logit_diff; }, &Row::rank_logit);
-    // P(1) is monotone in the logit difference, so the same order sorts P(1) (ties where it saturates).
-    std::stable_sort(order.begin(), order.end(), [](const Row* a, const Row* b) { return a->score.p1 > b->score.p1; });
-    assign_ranks(order, [](const Row& r) { return r.score.p1; }, &Row::rank_p1);
-    std::vector<Row> ranked;
-    for (const Row* r : order) {
-      if (o->top > 0 && static_cast<int64_t>(ranked.size()) == o->top) break;
-      ranked.push_back(*r);
-    }
+    const auto ranked = eval::rank_candidates(rows, o->top);
 
     const std::string heading =
         fmt::format("task: {}\nmotion: {}\nscored: {} of {} in {}{}\n", o->task, o->motion, rows.size(), total, o->demos,
                     skipped > 0 ? fmt::format(" ({} skipped)", skipped) : "");
-    const std::string table = markdown_table(ranked);
+    const std::string table = eval::ranking_markdown(ranked);
     std::printf("%s\n%s", heading.c_str(), table.c_str());
     if (!o->out.empty()) {
-      write_text_atomically(o->out, ext == ".csv" ? csv_table(ranked) : heading + "\n" + table);
+      write_text_atomically(o->out, ext == ".csv" ? eval::ranking_csv(ranked) : heading + "\n" + table);
       log_info("rank: wrote {}", o->out);
     }
   };

@@ -49,7 +49,7 @@ motif_test(train_tests
        train/feature_cache_test.cpp train/step_test.cpp
   DEPS motif_eval motif_train)
 
-set(MOTIF_EVAL_TEST_SRCS eval/metrics_test.cpp eval/report_test.cpp eval/plot_test.cpp)
+set(MOTIF_EVAL_TEST_SRCS eval/metrics_test.cpp eval/report_test.cpp eval/plot_test.cpp eval/ranking_test.cpp)
 motif_torch_free(${MOTIF_EVAL_TEST_SRCS})
 motif_test(eval_tests
   SRCS ${MOTIF_EVAL_TEST_SRCS} eval/detector_test.cpp
