@@ -26,7 +26,8 @@ Action register_build_shards(CLI::App& app) {
   cmd->add_option("--image-size", o->image_size, "stored image side")->capture_default_str();
   cmd->add_option("--demos-per-shard", o->demos_per_shard, "demos per shard file")
       ->capture_default_str();
-  cmd->add_option("--negative-pool", o->negative_pool,
+  auto negative_pool = std::make_shared<std::string>("split");
+  cmd->add_option("--negative-pool", *negative_pool,
                   "split: negatives from the demo's own split; all: from every split")
       ->capture_default_str();
   cmd->add_option("--max-video-frames", o->max_video_frames,
@@ -48,7 +49,8 @@ Action register_build_shards(CLI::App& app) {
   cmd->add_option("--embed-config", embed->config, "config for --embed-model (default: beside it)");
   cmd->add_option("--embed-tokenizer", embed->tokenizer,
                   "tokenizer.model for the text embeddings (without it: TF-IDF negatives)");
-  return [o, agent, category, embed] {
+  return [o, negative_pool, agent, category, embed] {
+    o->negative_pool = parse_enum(*negative_pool, data::kNegativePoolScopes, "build-shards: --negative-pool");
     if (!agent->empty()) o->defaults.agent = *agent;
     if (!category->empty()) o->defaults.category = *category;
     if (!embed->model.empty()) {

@@ -42,10 +42,6 @@ void validate(const BuildShardsOptions& o) {
     throw ConfigError(fmt::format("build-shards: --image-size {} outside [16, 4096]", o.image_size));
   }
   if (o.demos_per_shard < 1) throw ConfigError("build-shards: --demos-per-shard must be >= 1");
-  if (o.negative_pool != "split" && o.negative_pool != "all") {
-    throw ConfigError(fmt::format("build-shards: --negative-pool: expected split|all, got {}",
-                                  o.negative_pool));
-  }
   const fs::path out(o.out);
   if (fs::exists(out) && !fs::is_empty(out) && !fs::exists(out / "index.json")) {
     throw ConfigError(fmt::format("build-shards: {} exists and holds no index.json; refusing to "
@@ -90,7 +86,7 @@ BuildShardsSummary build_shards(const BuildShardsOptions& o) {
   std::stable_sort(demos.begin(), demos.end(),
                    [](const Demo& a, const Demo& b) { return a.split < b.split; });
   std::map<std::string, std::vector<std::string>> pool_text;
-  for (const auto& d : demos) pool_text[o.negative_pool == "all" ? "" : d.split].push_back(d.motion);
+  for (const auto& d : demos) pool_text[o.negative_pool == NegativePoolScope::kAll ? "" : d.split].push_back(d.motion);
   std::map<std::string, NegativePool> pools;
   for (const auto& [key, texts] : pool_text) {
     if (!o.text_embedder) {
@@ -149,7 +145,7 @@ BuildShardsSummary build_shards(const BuildShardsOptions& o) {
         w_name = fmt::format("{}-{:05d}.h5", d.split, next_index[d.split]++);
         w = std::make_unique<ShardWriter>((fs::path(tmp) / w_name).string(), header);
       }
-      const auto& pool = pools.at(o.negative_pool == "all" ? "" : d.split);
+      const auto& pool = pools.at(o.negative_pool == NegativePoolScope::kAll ? "" : d.split);
       w->add_group(img, d.id, d.split, make_pairs(d, pool, o.negatives, &short_count));
       ++s.demos;
       const auto now = std::chrono::steady_clock::now();
@@ -170,7 +166,7 @@ BuildShardsSummary build_shards(const BuildShardsOptions& o) {
                             {"representation", rep.name()},
                             {"image_size", o.image_size},
                             {"negatives", o.negatives},
-                            {"negative_pool", o.negative_pool},
+                            {"negative_pool", enum_name(o.negative_pool, kNegativePoolScopes)},
                             {"text_similarity", header.text_similarity},
                             {"created_by", header.created_by},
                             {"manifests", o.manifests},

@@ -6,16 +6,21 @@
 //   index.json         schema version, representation, options, shards with counts, skipped demos
 #pragma once
 
-#include "data/frame_embedding.h"
-#include "data/text_similarity.h"
-
 #include <functional>
 #include <string>
 #include <vector>
 
+#include "common/enum_names.h"
+#include "data/frame_embedding.h"
 #include "data/manifest.h"
+#include "data/text_similarity.h"
 
 namespace motif::data {
+
+// Where a demo's negatives come from: the descriptions of its own split, or of every split.
+enum class NegativePoolScope { kSplit, kAll };
+inline constexpr EnumName<NegativePoolScope> kNegativePoolScopes[] = {{"split", NegativePoolScope::kSplit},
+                                                                    {"all", NegativePoolScope::kAll}};
 
 struct BuildShardsOptions {
   std::vector<std::string> manifests;
@@ -25,7 +30,7 @@ struct BuildShardsOptions {
   int negatives = 10;
   int image_size = 336;
   int demos_per_shard = 256;
-  std::string negative_pool = "split";  // "split": negatives from the demo's split; "all"
+  NegativePoolScope negative_pool = NegativePoolScope::kSplit;
   bool strict = false;                  // unreadable demos are errors instead of skipped
   int max_video_frames = 64;
   ManifestDefaults defaults;            // for MotIF-1K files

@@ -130,7 +130,7 @@ struct CellPlan {
 
 json shard_options_json(const SweepShards& s, const std::string& representation) {
   return {{"representation", representation}, {"negatives", s.negatives}, {"image_size", s.image_size},
-          {"negative_pool", s.negative_pool}, {"demos_per_shard", s.demos_per_shard},
+          {"negative_pool", enum_name(s.negative_pool, data::kNegativePoolScopes)}, {"demos_per_shard", s.demos_per_shard},
           {"max_video_frames", s.max_video_frames}};
 }
 
@@ -197,14 +197,14 @@ std::vector<CellPlan> plan_cells(const SweepConfig& c, const std::string& sweep_
     p.train_shards = p.trains_on_full ? p.eval_shards : sweep_dir + "/cells/" + folder + "/shards";
     cells.push_back(std::move(p));
   };
-  if (c.kind == "cotrain") {
+  if (c.kind == SweepKind::kCotrain) {
     for (const auto& cell : c.cells) {
       add(cell_display_name(cell), cell_folder_name(cell), c.shards.representation, {cell.human, cell.robot});
     }
   } else {
     for (const auto& rep : c.representations) add(rep, rep, rep, {true, std::nullopt});
   }
-  if (c.kind == "cotrain" && demos) {
+  if (c.kind == SweepKind::kCotrain && demos) {
     // Two cells on one point of the sweep plot (e.g. "robot only all" = "robot only 100").
     for (size_t i = 0; i < cells.size(); ++i) {
       for (size_t k = 0; k < i; ++k) {
@@ -295,7 +295,7 @@ std::string run_fingerprint(const SweepConfig& c, const CellPlan& cell, const tr
                   {"train_shards", cell.train_fingerprint},
                   {"eval_shards", cell.eval_fingerprint},
                   {"eval", {{"val_split", c.eval.val_split}, {"test_split", c.eval.test_split},
-                            {"adapter", c.eval.adapter}, {"batch_size", c.eval.batch_size},
+                            {"adapter", enum_name(c.eval.adapter, kAdapterChoices)}, {"batch_size", c.eval.batch_size},
                             {"max_items", c.eval.max_items}}}};
   return hex_hash(j.dump());
 }
@@ -377,10 +377,10 @@ SweepRunStatus execute_run(const SweepConfig& c, const RunPlan& r) {
                {"steps", train_info.value("steps", 0)},
                {"final_loss", train_info.value("final_loss", 0.0)},
                {"train_seconds", train_info.value("train_seconds", 0.0)},
-               {"adapter", c.eval.adapter},
+               {"adapter", enum_name(c.eval.adapter, kAdapterChoices)},
                {"eval_shards", r.cell->eval_shards}};
   {
-    train::Session session = train::open_run(r.dir, c.eval.adapter == "best");
+    train::Session session = train::open_run(r.dir, c.eval.adapter == AdapterChoice::kBest);
     for (const auto& [key, split] : {std::pair<std::string, std::string>{"val", c.eval.val_split},
                                      std::pair<std::string, std::string>{"test", c.eval.test_split}}) {
       eval::EvalRequest req;
@@ -401,7 +401,7 @@ SweepRunStatus execute_run(const SweepConfig& c, const RunPlan& r) {
 
 std::string plan_text(const SweepConfig& c, const std::string& sweep_dir, const std::vector<CellPlan>& cells,
                       const std::vector<RunPlan>& runs, const std::vector<std::string>& states, bool have_data) {
-  std::string out = fmt::format("sweep {} ({}): {} cells x {} seeds = {} runs in {}\n", c.kind, c.source_file,
+  std::string out = fmt::format("sweep {} ({}): {} cells x {} seeds = {} runs in {}\n", enum_name(c.kind, kSweepKinds), c.source_file,
                                 cells.size(), c.seeds.size(), cells.size() * c.seeds.size(), sweep_dir);
   if (!have_data) out += "(the synthetic data is not generated yet: demo counts are known after the first run)\n";
   out += fmt::format("{:<22} {:>6} {:>6} {:>6}  {:<40} {}\n", "cell", "human", "robot", "other", "train shards",
@@ -551,12 +551,12 @@ SweepOutcome run_sweep(const SweepConfig& c, const SweepOptions& options) {
   d.base_config = c.run.config + (c.run.overrides.empty() ? "" : " with run.overrides");
   d.data = data->description;
   d.shards = fmt::format("{}, {} negatives per demo (pool: {}), {} px",
-                         c.kind == "cotrain" ? c.shards.representation : std::string("per row"), c.shards.negatives,
-                         c.shards.negative_pool, c.shards.image_size);
-  d.eval = fmt::format("{} adapter, argmax (P(1) > 0.5), val split '{}', test split '{}'{}", c.eval.adapter,
+                         c.kind == SweepKind::kCotrain ? c.shards.representation : std::string("per row"), c.shards.negatives,
+                         enum_name(c.shards.negative_pool, data::kNegativePoolScopes), c.shards.image_size);
+  d.eval = fmt::format("{} adapter, argmax (P(1) > 0.5), val split '{}', test split '{}'{}", enum_name(c.eval.adapter, kAdapterChoices),
                        c.eval.val_split, c.eval.test_split,
                        c.eval.max_items > 0 ? fmt::format(", first {} pairs", c.eval.max_items) : std::string());
-  outcome.reports = c.kind == "cotrain" ? write_cotrain_report(outcome.cells, d, sweep_dir)
+  outcome.reports = c.kind == SweepKind::kCotrain ? write_cotrain_report(outcome.cells, d, sweep_dir)
                                         : write_representation_report(outcome.cells, d, sweep_dir);
   log_info("sweep: done in {} ({} runs run, {} skipped) -> {}",
            format_duration(std::chrono::duration<double>(Clock::now() - t0).count()), executed,

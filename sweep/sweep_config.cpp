@@ -76,8 +76,7 @@ SweepConfig sweep_config_from_yaml(const YAML::Node& root, const std::string& fi
   SweepConfig c;
   c.source_file = file;
   YamlReader top(root, file, "");
-  top.get("kind", c.kind);
-  if (c.kind != "cotrain" && c.kind != "representations") top.fail("kind", "expected cotrain or representations");
+  top.get_enum("kind", c.kind, kSweepKinds);
   top.get("out", c.out);
 
   const YAML::Node data = top.child("data");
@@ -123,24 +122,21 @@ SweepConfig sweep_config_from_yaml(const YAML::Node& root, const std::string& fi
     r.get("representation", c.shards.representation);
     r.get("negatives", c.shards.negatives);
     r.get("image_size", c.shards.image_size);
-    r.get("negative_pool", c.shards.negative_pool);
+    r.get_enum("negative_pool", c.shards.negative_pool, data::kNegativePoolScopes);
     r.get("demos_per_shard", c.shards.demos_per_shard);
     r.get("max_video_frames", c.shards.max_video_frames);
     r.reject_unknown();
-    if (c.kind == "representations" && n["representation"]) {
+    if (c.kind == SweepKind::kRepresentations && n["representation"]) {
       r.fail("representation", "kind representations takes the list 'representations' instead");
     }
     check_representation(r, "representation", c.shards.representation);
     if (c.shards.negatives < 0) r.fail("negatives", "must be >= 0");
     if (c.shards.image_size < 16) r.fail("image_size", "must be >= 16");
-    if (c.shards.negative_pool != "split" && c.shards.negative_pool != "all") {
-      r.fail("negative_pool", "expected split or all");
-    }
     if (c.shards.demos_per_shard < 1) r.fail("demos_per_shard", "must be >= 1");
   }
 
   top.get("representations", c.representations);
-  if (c.kind == "representations") {
+  if (c.kind == SweepKind::kRepresentations) {
     if (c.representations.empty()) c.representations = eval::representation_names();
     std::set<std::string> seen;
     for (const auto& rep : c.representations) {
@@ -168,7 +164,7 @@ SweepConfig sweep_config_from_yaml(const YAML::Node& root, const std::string& fi
   }
 
   const YAML::Node cells = top.child("cells");
-  if (c.kind == "cotrain") {
+  if (c.kind == SweepKind::kCotrain) {
     if (!cells || !cells.IsSequence() || cells.size() == 0) {
       top.fail("cells", "expected a non-empty list of {human: true|false, robot: N|all}");
     }
@@ -199,11 +195,10 @@ SweepConfig sweep_config_from_yaml(const YAML::Node& root, const std::string& fi
     YamlReader r(n, file, "eval.");
     r.get("val_split", c.eval.val_split);
     r.get("test_split", c.eval.test_split);
-    r.get("adapter", c.eval.adapter);
+    r.get_enum("adapter", c.eval.adapter, kAdapterChoices);
     r.get("batch_size", c.eval.batch_size);
     r.get("max_items", c.eval.max_items);
     r.reject_unknown();
-    if (c.eval.adapter != "final" && c.eval.adapter != "best") r.fail("adapter", "expected final or best");
     if (c.eval.batch_size < 1) r.fail("batch_size", "must be >= 1");
     if (c.eval.max_items < 0) r.fail("max_items", "must be >= 0");
     if (c.eval.val_split.empty() || c.eval.test_split.empty()) r.fail("val_split", "split names must not be empty");

@@ -26,11 +26,25 @@
 #include <string>
 #include <vector>
 
+#include "common/enum_names.h"
+#include "data/build_shards.h"
+
 namespace YAML {
 class Node;
 }
 
 namespace motif::sweep {
+
+// cotrain: the paper's human/robot co-training cells; representations: one cell per motion
+// representation.
+enum class SweepKind { kCotrain, kRepresentations };
+inline constexpr EnumName<SweepKind> kSweepKinds[] = {{"cotrain", SweepKind::kCotrain},
+                                                      {"representations", SweepKind::kRepresentations}};
+
+// Which adapter of a finished run is evaluated: RUN/adapter (the last step's) or RUN/best.
+enum class AdapterChoice { kFinal, kBest };
+inline constexpr EnumName<AdapterChoice> kAdapterChoices[] = {{"final", AdapterChoice::kFinal},
+                                                              {"best", AdapterChoice::kBest}};
 
 struct SweepManifest {
   std::string path;
@@ -57,7 +71,7 @@ struct SweepShards {
   std::string representation = "traj";  // kind cotrain only
   int negatives = 10;
   int image_size = 336;
-  std::string negative_pool = "split";
+  data::NegativePoolScope negative_pool = data::NegativePoolScope::kSplit;
   int demos_per_shard = 256;
   int max_video_frames = 64;
 };
@@ -75,14 +89,14 @@ struct SweepCellSpec {
 struct SweepEval {
   std::string val_split = "val";
   std::string test_split = "test";
-  std::string adapter = "final";  // final (RUN/adapter) | best (RUN/best)
+  AdapterChoice adapter = AdapterChoice::kFinal;
   int64_t batch_size = 32;
   int64_t max_items = 0;          // 0: every pair of the split
 };
 
 struct SweepConfig {
   std::string source_file;
-  std::string kind = "cotrain";
+  SweepKind kind = SweepKind::kCotrain;
   std::string out;
   SweepData data;
   SweepShards shards;

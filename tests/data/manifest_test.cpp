@@ -174,6 +174,13 @@ TEST(Cli, SynthBuildShardsInspect) {
                                           "--out {0}/foreign", dir, test::motif_binary()), &out), 2);
   EXPECT_THAT(out, HasSubstr("refusing to replace it"));
   EXPECT_TRUE(fs::exists(dir + "/foreign/keep.txt"));
+  // The negative pool is one of its spellings, named in the error otherwise.
+  EXPECT_EQ(test::run_command(fmt::format("{1} build-shards --manifest {0}/a/manifest.json --root {0}/a "
+                                          "--out {0}/s-bad --negative-pool every", dir, test::motif_binary()), &out), 2);
+  EXPECT_THAT(out, HasSubstr("--negative-pool: expected split or all, got \"every\""));
+  EXPECT_FALSE(fs::exists(dir + "/s-bad"));
+  EXPECT_EQ(nlohmann::json::parse(read_text_file(dir + "/s-flow/index.json"))["negative_pool"], "all");
+  EXPECT_EQ(nlohmann::json::parse(read_text_file(dir + "/s-split/index.json"))["negative_pool"], "split");
 }
 
 TEST(Cli, BadManifestFailsWithTheFileName) {

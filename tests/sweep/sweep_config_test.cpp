@@ -105,7 +105,13 @@ TEST(SweepConfig, BadYamlNamesFileAndKey) {
   EXPECT_THAT(e, HasSubstr("data.synth.humans: unknown key"));
 
   e = error_of(kValid, {"eval.adapter=last"}, &path);
-  EXPECT_THAT(e, HasSubstr("eval.adapter"));
+  EXPECT_THAT(e, HasSubstr("eval.adapter: expected final or best, got \"last\""));
+
+  e = error_of(kValid, {"kind=ablate"}, &path);
+  EXPECT_THAT(e, HasSubstr("kind: expected cotrain or representations, got \"ablate\""));
+
+  e = error_of(kValid, {"shards.negative_pool=other"}, &path);
+  EXPECT_THAT(e, HasSubstr("shards.negative_pool: expected split or all, got \"other\""));
 
   e = error_of("kind: representations\nout: o\ndata: {synth: {human: 2, robot: 2}}\nrun: {config: c.yaml}\n"
                "cells: [{human: true, robot: 0}]\n",
