@@ -115,6 +115,7 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
   }
   if (auto n = top.child("eval")) {
     YamlReader r(n, file, "eval.");
+    r.get("enabled", c.eval.enabled);
     r.get("every_steps", c.eval.every_steps);
     r.get("split", c.eval.split);
     r.get_enum("metric", c.eval.metric, kEvalMetrics);
@@ -188,7 +189,8 @@ std::string to_yaml(const TrainConfig& c) {
     << "gradient_checkpointing" << YAML::Value << c.train.gradient_checkpointing << YAML::Key << "loss"
     << YAML::Value << enum_name(c.train.loss, kLossModes) << YAML::Key << "positive_weight" << YAML::Value << c.train.positive_weight << YAML::Key << "log_every" << YAML::Value << c.train.log_every
     << YAML::EndMap;
-  e << YAML::Key << "eval" << YAML::Value << YAML::BeginMap << YAML::Key << "every_steps" << YAML::Value
+  e << YAML::Key << "eval" << YAML::Value << YAML::BeginMap << YAML::Key << "enabled" << YAML::Value
+    << c.eval.enabled << YAML::Key << "every_steps" << YAML::Value
     << c.eval.every_steps << YAML::Key << "split" << YAML::Value << c.eval.split << YAML::Key << "metric"
     << YAML::Value << enum_name(c.eval.metric, kEvalMetrics) << YAML::Key << "max_items" << YAML::Value << c.eval.max_items
     << YAML::Key << "batch_size" << YAML::Value << c.eval.batch_size << YAML::Key << "shared_prefix"

@@ -104,6 +104,7 @@ struct TrainSection {
 };
 
 struct EvalSection {
+  bool enabled = true;          // false: no in-run evaluation (nor the split check before training)
   int64_t every_steps = 0;      // 0: at the end of each epoch only
   std::string split = "val";
   EvalMetric metric = EvalMetric::kF1;  // keeps the best checkpoint

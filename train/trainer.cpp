@@ -44,6 +44,11 @@ class Trainer {
     so.features = feature_cache_;
     stream_ = std::make_unique<data::PairStream>(cfg().data.shards, so);
     stream_->start_epoch(0);
+    if (!cfg().eval.enabled) {
+      if (evaluate_) log_warn("eval.enabled is false: training without in-run evaluation (no {}/best)", run_dir_);
+      evaluate_ = nullptr;
+    }
+    if (evaluate_) check_eval_split();
     const int64_t per_step = cfg().train.batch_size * cfg().train.grad_accum;
     MOTIF_CHECK(stream_->size() > 0, "{}: no \"{}\" {} in the shards", cfg().data.shards,
                 cfg().data.train_split, groups() ? "groups" : "pairs");
@@ -122,26 +127,41 @@ class Trainer {
                             {"samples_per_s", samples_per_s}, {"epoch", epoch_}}.dump()
           << "\n";
       log.flush();
+      const bool last = step_ == total_steps_;
+      // The trained weights are written before the last evaluation: a failing evaluation loses nothing.
+      if (last) save_final_weights();
       const bool epoch_end = step_ % steps_per_epoch_ == 0;
       const bool eval_now = cfg().eval.every_steps > 0 ? step_ % cfg().eval.every_steps == 0 : epoch_end;
-      if (eval_now || step_ == total_steps_) evaluate(log);
-      if ((cfg().checkpoint.every_steps > 0 && step_ % cfg().checkpoint.every_steps == 0) ||
-          step_ == total_steps_) {
+      if (eval_now || last) evaluate(log);
+      if ((cfg().checkpoint.every_steps > 0 && step_ % cfg().checkpoint.every_steps == 0) || last) {
         save_checkpoint();
       }
     }
-    if (session_.adapter) {
-      lora::save_adapter(run_dir_ + "/adapter", *session_.adapter, session_.model);
-    }
-    write_trainable(run_dir_ + "/trainable.safetensors", false);
+    if (step_ == start_step) save_final_weights();  // resumed from the last step: nothing left to train
     log_info("done: {} steps, final adapter in {}/adapter", step_, run_dir_);
     return {step_, loss_value, run_dir_};
   }
 
  private:
+  // RUN/adapter (PEFT folder) and RUN/trainable.safetensors: the run's result.
+  void save_final_weights() {
+    if (session_.adapter) lora::save_adapter(run_dir_ + "/adapter", *session_.adapter, session_.model);
+    write_trainable(run_dir_ + "/trainable.safetensors", false);
+  }
 
-
-
+  // The evaluation split must be in the shards before any step is trained.
+  void check_eval_split() const {
+    data::PairStreamOptions o;
+    o.split = cfg().eval.split;
+    o.shuffle = false;
+    try {
+      data::PairStream probe(cfg().data.shards, o);
+    } catch (const DataError& e) {
+      throw ConfigError(fmt::format("{}: eval.split '{}': {}; build the shards with that split, choose another "
+                                    "(--set eval.split=...), or train without evaluation (--set eval.enabled=false)",
+                                    cfg().source_file, cfg().eval.split, e.what()));
+    }
+  }
 
 
   std::vector<Example> next_examples(int64_t n) {

@@ -21,15 +21,18 @@
 #include <thread>
 #include <vector>
 
+#include "common/error.h"
 #include "tests/support/synth_shards.h"
 #include "tests/support/test_support.h"
 #include "train/train_config.h"
+#include "train/trainer.h"
 #include "weights/safetensors.h"
 
 namespace motif::train {
 namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 using Shards = test::SynthShards;
 
@@ -202,6 +205,51 @@ TEST_F(TrainerTest, KeepsLastNCheckpointsAndRefusesToOverwriteARun) {
   EXPECT_THAT(log, HasSubstr("--resume " + run));
   EXPECT_TRUE(test::read_file(run + "/adapter/adapter_model.safetensors") == before);
   EXPECT_EQ(checkpoint_names(run), (std::vector<std::string>{"step-0000008", "step-0000012"}));
+}
+
+// An evaluation split the shards lack is an error before the first step (nothing trained is lost);
+// with evaluation off the same run trains to its adapter.
+TEST_F(TrainerTest, MissingEvalSplitFailsBeforeTrainingUnlessEvaluationIsOff) {
+  const auto run = dir + "/run";
+  std::string log;
+  EXPECT_EQ(test::run_command(train_command(run, "--set train.max_steps=3 --set eval.split=holdout"), &log), 2) << log;
+  EXPECT_THAT(log, HasSubstr("eval.split 'holdout'"));
+  EXPECT_THAT(log, HasSubstr("splits present:"));
+  EXPECT_THAT(log, HasSubstr("eval.enabled=false"));
+  EXPECT_THAT(log, Not(HasSubstr("step 1/3")));
+  EXPECT_FALSE(fs::exists(run + "/checkpoints"));
+
+  const auto off = dir + "/off";
+  ASSERT_EQ(test::run_command(train_command(off, "--set train.max_steps=3 --set eval.split=holdout "
+                                                 "--set eval.enabled=false"),
+                              &log),
+            0)
+      << log;
+  EXPECT_THAT(log, HasSubstr("training without in-run evaluation"));
+  EXPECT_TRUE(fs::exists(off + "/adapter/adapter_model.safetensors"));
+  EXPECT_TRUE(fs::exists(off + "/trainable.safetensors"));
+  EXPECT_TRUE(fs::exists(off + "/checkpoints/step-0000003/state.json"));
+  EXPECT_FALSE(fs::exists(off + "/best"));
+  EXPECT_FALSE(load_train_config(off + "/config.yaml").eval.enabled);
+}
+
+// The trained weights are on disk before the last evaluation runs: an evaluation that fails
+// (here: always) leaves RUN/adapter and RUN/trainable.safetensors behind.
+TEST_F(TrainerTest, FailingFinalEvaluationKeepsTheTrainedWeights) {
+  const auto run = dir + "/run";
+  const auto config = load_train_config(
+      test::repo_root() + "/configs/tiny.yaml",
+      {"tokenizer=" + test::fixture("hf-tiny/tokenizer/tokenizer.model"), "data.shards=" + Shards::path(),
+       "train.threads=1", "train.max_steps=2", "eval.every_steps=0", "output.dir=" + run});
+  int calls = 0;
+  const InRunEvaluator failing = [&](Session&, const data::FeatureCachePolicy&, int64_t) -> std::optional<EvalOutcome> {
+    ++calls;
+    throw DataError("evaluation failed");
+  };
+  EXPECT_THROW(run_training(config, failing), DataError);
+  EXPECT_EQ(calls, 1);  // only the final evaluation, after step 2
+  EXPECT_TRUE(fs::exists(run + "/adapter/adapter_model.safetensors"));
+  EXPECT_TRUE(fs::exists(run + "/trainable.safetensors"));
 }
 
 TEST_F(TrainerTest, NonFiniteLossStopsWithStepAndLastGoodCheckpoint) {
