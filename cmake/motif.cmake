@@ -2,7 +2,9 @@
 
 add_library(motif_warnings INTERFACE)
 target_compile_options(motif_warnings INTERFACE
-  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wno-unused-parameter)
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wno-unused-parameter
+  # Aggregates with default member initializers are brace-initialized in part on purpose.
+  -Wno-missing-field-initializers)
 if(MOTIF_WERROR)
   target_compile_options(motif_warnings INTERFACE -Werror)
 endif()

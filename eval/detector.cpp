@@ -89,8 +89,9 @@ std::vector<EvalRecord> evaluate_shards(model::Llava& model, const train::BatchB
     const auto scored = shared_prefix ? score_group_batch(model, builder, train::build_group_batch(builder, train::group_by_demo(examples)))
                                       : score_batch(model, builder, builder.build(examples));
     for (size_t i = 0; i < examples.size(); ++i) {
-      records.push_back({examples[i].category, examples[i].label, scored[i].p1, examples[i].agent,
-                         examples[i].split});
+      const auto& ex = examples[i];
+      records.push_back({ex.category, ex.label, scored[i].p1, ex.agent, ex.split, ex.demo_id, ex.task, ex.motion,
+                         scored[i].logit_diff});
     }
     examples.clear();
     if (progress) progress(static_cast<int64_t>(records.size()), total);

@@ -4,7 +4,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "eval/detector.h"
@@ -39,9 +41,22 @@ MetricsTable run_evaluation(train::Session& session, const EvalRequest& req) {
   auto table = compute_metrics(records, rule);
   if (!req.out_dir.empty()) {
     std::filesystem::create_directories(req.out_dir);
-    write_metrics_reports(table, req.out_dir + "/" + req.split);
-    std::map<std::string, std::vector<PrPoint>> curves{{req.split, precision_recall_curve(records)}};
-    if (!curves.begin()->second.empty()) plot_pr_curve(curves, req.out_dir + "/pr_" + req.split + ".png");
+    const std::string stem = req.out_dir + "/" + req.split;
+    write_metrics_reports(table, stem);
+    // Per agent (the co-training question), over the overall table's categories: a category an
+    // agent has no pairs of is listed with zero counts and n/a scores.
+    std::vector<std::string> categories;
+    for (const auto& c : table.per_task) categories.push_back(c.category);
+    for (const char* agent : {"human", "robot"}) {
+      const auto subset = filter_records(records, "", agent);
+      if (!subset.empty()) write_metrics_reports(compute_metrics(subset, rule, categories), stem + "_" + agent);
+    }
+    write_text_atomically(req.out_dir + "/predictions_" + req.split + ".csv", predictions_csv(records, rule));
+    const auto curve = precision_recall_curve(records);
+    write_text_atomically(req.out_dir + "/pr_" + req.split + ".json", pr_curve_json(curve).dump(2) + "\n");
+    if (!curve.empty()) plot_pr_curve({{req.split, curve}}, req.out_dir + "/pr_" + req.split + ".png");
+    log_info("eval {}: reports in {} ({}.{{md,csv,json}}, per agent {}_{{human,robot}}.*, predictions_{}.csv, "
+             "pr_{}.json/.png)", req.split, req.out_dir, req.split, req.split, req.split, req.split);
   }
   return table;
 }

@@ -25,6 +25,10 @@ struct EvalRecord {
   double p1 = 0.0;       // model's P("1"), in [0, 1]
   std::string agent;     // "human" / "robot"
   std::string split;     // "val" / "test"
+  std::string demo_id;   // the pair's demo, task and motion description (for predictions files)
+  std::string task;
+  std::string motion;
+  double logit_diff = 0.0;  // logit("1") - logit("0")
 };
 
 // P("1") as MotIF reads it from the next-token logits of "0" and "1":

@@ -242,4 +242,24 @@ std::string representation_markdown(const std::vector<ResultRow>& rows, const Ta
   return seed_table_markdown("representation", ordered, style);
 }
 
+std::string predictions_csv(const std::vector<EvalRecord>& records, const DecisionRule& rule) {
+  std::string out = "demo,agent,category,task,motion,label,p1,logit_diff,decision\n";
+  for (const auto& r : records) {
+    out += fmt::format("{},{},{},{},{},{},{:.17g},{:.17g},{}\n", csv_field(r.demo_id), csv_field(r.agent),
+                       csv_field(r.category), csv_field(r.task), csv_field(r.motion), r.label, r.p1, r.logit_diff,
+                       rule.decide(r.p1));
+  }
+  return out;
+}
+
+nlohmann::json pr_curve_json(const std::vector<PrPoint>& curve) {
+  nlohmann::json points = nlohmann::json::array();
+  for (const auto& p : curve) {
+    points.push_back({{"threshold", p.threshold}, {"precision", p.precision}, {"recall", p.recall},
+                      {"tp", p.tp}, {"fp", p.fp}, {"fn", p.fn}});
+  }
+  const auto ap = average_precision(curve);
+  return {{"average_precision", ap ? nlohmann::json(*ap) : nlohmann::json()}, {"points", points}};
+}
+
 }  // namespace motif::eval

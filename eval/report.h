@@ -46,6 +46,14 @@ nlohmann::json metrics_json(const MetricsTable& table);
 // Writes <stem>.md, <stem>.csv and <stem>.json, each atomically.
 void write_metrics_reports(const MetricsTable& table, const std::string& path_stem);
 
+// One row per evaluated pair, in evaluation order:
+// demo,agent,category,task,motion,label,p1,logit_diff,decision (decision under `rule`; full precision).
+std::string predictions_csv(const std::vector<EvalRecord>& records, const DecisionRule& rule);
+
+// {"average_precision": AP (null for an empty curve), "points": [{"threshold", "precision",
+// "recall", "tp", "fp", "fn"}, ...]} in the curve's order.
+nlohmann::json pr_curve_json(const std::vector<PrPoint>& curve);
+
 // ---- seed-aggregated tables ---------------------------------------------------------------
 
 // Overall (micro) scores of one training seed on the two evaluation splits.

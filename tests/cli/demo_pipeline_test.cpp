@@ -46,6 +46,27 @@ TEST(DemoPipeline, SmallRunLearnsFarAboveChance) {
   EXPECT_GE(overall.at("n").get<int>(), 400);
   EXPECT_GE(f1, 0.40) << "val F1 " << f1 << " (chance ~0.15)\n" << log;
   EXPECT_GE(precision, 0.27) << "val precision " << precision << " (chance 0.09)";
+
+  // Beside the overall table: one per agent over the same categories, every pair's prediction,
+  // and the PR curve's data.
+  const auto n = overall.at("n").get<int64_t>();
+  int64_t n_agents = 0;
+  for (const char* agent : {"human", "robot"}) {
+    std::ifstream agent_in(dir + "/eval/val_" + agent + ".json");
+    ASSERT_TRUE(agent_in.good()) << agent;
+    const auto a = nlohmann::json::parse(agent_in);
+    EXPECT_EQ(a.at("per_task").size(), report.at("per_task").size()) << agent;
+    n_agents += a.at("overall").at("n").get<int64_t>();
+  }
+  EXPECT_EQ(n_agents, n);
+  std::ifstream predictions(dir + "/eval/predictions_val.csv");
+  int64_t rows = 0;
+  for (std::string line; std::getline(predictions, line);) ++rows;
+  EXPECT_EQ(rows, n + 1);
+  std::ifstream pr(dir + "/eval/pr_val.json");
+  const auto curve = nlohmann::json::parse(pr);
+  EXPECT_FALSE(curve.at("average_precision").is_null());
+  EXPECT_GT(curve.at("points").size(), 1u);
 }
 
 }  // namespace

@@ -207,5 +207,30 @@ TEST(RepresentationMarkdown, CanonicalOrderThenExtras) {
   }
 }
 
+TEST(Report, PredictionsCsvHasOneRowPerPairWithTheDecision) {
+  std::vector<EvalRecord> records = {
+      {"shake", 1, 0.75, "robot", "val", "robot-00003", "shake the bottle", "move up, then down", 1.0986},
+      {"wave", 0, 0.5, "human", "val", "human-00001", "wave", "move \"left\"", 0.0},
+  };
+  const auto lines = lines_of(predictions_csv(records, DecisionRule::argmax()));
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[0], "demo,agent,category,task,motion,label,p1,logit_diff,decision");
+  EXPECT_EQ(lines[1], "robot-00003,robot,shake,shake the bottle,\"move up, then down\",1,0.75,1.0986,1");
+  EXPECT_EQ(lines[2], "human-00001,human,wave,wave,\"move \"\"left\"\"\",0,0.5,0,0");  // a tie is 0
+  EXPECT_THAT(predictions_csv(records, DecisionRule::threshold(0.5)), HasSubstr(",0.5,0,1\n"));
+}
+
+TEST(Report, PrCurveJsonCarriesThePointsAndTheAveragePrecision) {
+  const auto records = test::hand_records();
+  const auto curve = precision_recall_curve(records);
+  const auto j = pr_curve_json(curve);
+  ASSERT_EQ(j.at("points").size(), curve.size());
+  EXPECT_DOUBLE_EQ(j.at("average_precision").get<double>(), *average_precision(curve));
+  EXPECT_DOUBLE_EQ(j.at("points")[0].at("threshold").get<double>(), curve[0].threshold);
+  EXPECT_EQ(j.at("points")[0].at("tp").get<int64_t>(), curve[0].tp);
+  EXPECT_TRUE(pr_curve_json({}).at("average_precision").is_null());
+  EXPECT_TRUE(pr_curve_json({}).at("points").empty());
+}
+
 }  // namespace
 }  // namespace motif::eval
