@@ -347,7 +347,7 @@ SweepRunStatus execute_run(const SweepConfig& c, const RunPlan& r) {
     train_info = read_json_file(trained_marker);
   } else {
     const std::string config_path = r.dir + "/config.yaml";
-    const bool same_config = fs::exists(config_path) && read_text_file(config_path) == train::to_yaml(r.config);
+    const bool same_config = fs::exists(config_path) && read_text_file(config_path) == train::to_yaml(train::with_absolute_paths(r.config));
     train::TrainResult result;
     if (same_config && has_checkpoint(r.dir)) {
       status = SweepRunStatus::kResumed;

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/install_paths.h"
 #include "common/yaml_reader.h"
 
 namespace motif::train {
@@ -202,6 +203,21 @@ std::string to_yaml(const TrainConfig& c) {
     << c.output_dir << YAML::EndMap;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
+}
+
+TrainConfig with_absolute_paths(TrainConfig c) {
+  namespace fs = std::filesystem;
+  const auto absolute = [](std::string& path, bool shipped) {
+    if (path.empty() || path == "-") return;  // "-": no shards (a session that only scores)
+    path = fs::absolute(shipped ? resolve_shipped(path) : path).string();
+  };
+  absolute(c.model.config, true);
+  absolute(c.model.weights, false);
+  absolute(c.model.vision, false);
+  absolute(c.tokenizer, true);
+  absolute(c.data.shards, false);
+  absolute(c.output_dir, false);
+  return c;
 }
 
 }  // namespace motif::train

@@ -140,5 +140,10 @@ TrainConfig load_train_config(const std::string& path, const std::vector<std::st
 TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& file);
 // The resolved config as YAML (what the run folder keeps).
 std::string to_yaml(const TrainConfig& config);
+// The config as a run folder records it: every path (model.config, model.weights, model.vision,
+// tokenizer, data.shards, output.dir) made absolute the way the commands resolve it (shipped files
+// such as configs/tokenizers/… found in the installation), so RUN/config.yaml means the same from
+// any working directory. Absolute and empty paths are kept as they are.
+TrainConfig with_absolute_paths(TrainConfig config);
 
 }  // namespace motif::train

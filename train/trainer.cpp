@@ -283,8 +283,9 @@ TrainResult run_training(const TrainConfig& config, const InRunEvaluator& evalua
     throw ConfigError(fmt::format("{}: already holds a run; use --resume {} or another --out", dir, dir));
   }
   fs::create_directories(dir);
-  write_text_atomically(dir + "/config.yaml", to_yaml(config));
-  Trainer trainer(config, dir, evaluate);
+  const auto recorded = with_absolute_paths(config);
+  write_text_atomically(dir + "/config.yaml", to_yaml(recorded));
+  Trainer trainer(recorded, dir, evaluate);
   return trainer.run();
 }
 

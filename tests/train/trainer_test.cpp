@@ -252,6 +252,30 @@ TEST_F(TrainerTest, FailingFinalEvaluationKeepsTheTrainedWeights) {
   EXPECT_TRUE(fs::exists(run + "/trainable.safetensors"));
 }
 
+// A run folder records absolute paths: trained with paths relative to one working directory, it
+// resumes from any other.
+TEST_F(TrainerTest, RunFolderRecordsAbsolutePathsAndResumesFromAnyDirectory) {
+  const auto shards_rel = fs::relative(Shards::path(), dir).string();
+  ASSERT_FALSE(fs::path(shards_rel).is_absolute());
+  std::string log;
+  ASSERT_EQ(test::run_command(fmt::format("cd {} && {} train --config {}/configs/tiny.yaml --set tokenizer={} "
+                                          "--set data.shards={} --set train.threads=1 --set eval.max_items=8 "
+                                          "--set train.max_steps=2 --out run",
+                                          dir, test::motif_binary(), test::repo_root(),
+                                          test::fixture("hf-tiny/tokenizer/tokenizer.model"), shards_rel),
+                              &log),
+            0)
+      << log;
+  const auto run = dir + "/run";
+  const auto saved = load_train_config(run + "/config.yaml");
+  EXPECT_EQ(fs::path(saved.data.shards), fs::absolute(fs::path(dir) / shards_rel));
+  EXPECT_TRUE(fs::path(saved.output_dir).is_absolute());
+  EXPECT_TRUE(fs::path(saved.tokenizer).is_absolute());
+  // Finished: resuming from / has nothing left to train, but must find every input.
+  ASSERT_EQ(test::run_command(fmt::format("cd / && {} train --resume {}", test::motif_binary(), run), &log), 0) << log;
+  EXPECT_THAT(log, HasSubstr("done: 2 steps"));
+}
+
 TEST_F(TrainerTest, NonFiniteLossStopsWithStepAndLastGoodCheckpoint) {
   const auto run = dir + "/run";
   std::string log;
