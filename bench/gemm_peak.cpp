@@ -21,18 +21,17 @@ namespace {
 double best_rate(c10::ScalarType a_dtype, c10::ScalarType b_dtype, double seconds_per_size,
                  const std::function<void(at::Tensor&, const at::Tensor&, const at::Tensor&)>& product,
                  const std::vector<int64_t>& sizes = {1024, 2048}) {
-  using Clock = std::chrono::steady_clock;
   double best = 0.0;
   for (const int64_t n : sizes) {
     auto a = at::randn({n, n}).to(a_dtype), b = at::randn({n, n}).to(b_dtype);
     auto c = at::empty({n, n}, a.options());
     product(c, a, b);  // warm-up (packing buffers, thread pool, JIT)
     const double flops = 2.0 * static_cast<double>(n) * static_cast<double>(n) * static_cast<double>(n);
-    const auto end = Clock::now() + std::chrono::duration<double>(seconds_per_size);
-    while (Clock::now() < end) {
-      const auto t0 = Clock::now();
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds_per_size);
+    while (std::chrono::steady_clock::now() < end) {
+      const auto t0 = std::chrono::steady_clock::now();
       product(c, a, b);
-      const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       best = std::max(best, flops / s / 1e9);
     }
   }
