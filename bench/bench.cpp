@@ -19,8 +19,6 @@
 #include "kernels/vector_math.h"
 #include "model/attention.h"
 #include "model/shared_prefix.h"
-#include "processor/image_preprocess.h"
-#include "processor/pixel_values.h"
 #include "train/feature_cache.h"
 #include "train/optimizer.h"
 #include "train/session.h"
@@ -138,9 +136,7 @@ class InputMaker {
         out.push_back(train::features_tensor(g->features));
         continue;
       }
-      cv::Mat img = g->image;
-      if (img.rows != s || img.cols != s) img = processor::preprocess_u8(img, static_cast<int>(s));
-      out.push_back(processor::pixel_values(img));
+      out.push_back(train::model_pixel_values(g->image, s));
     }
     if (cached_features()) {
       *features = at::stack(out);
