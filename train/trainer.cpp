@@ -44,11 +44,6 @@ class Trainer {
     so.features = feature_cache_;
     stream_ = std::make_unique<data::PairStream>(cfg().data.shards, so);
     stream_->start_epoch(0);
-    if (!cfg().eval.enabled) {
-      if (evaluate_) log_warn("eval.enabled is false: training without in-run evaluation (no {}/best)", run_dir_);
-      evaluate_ = nullptr;
-    }
-    if (evaluate_) check_eval_split();
     const int64_t per_step = cfg().train.batch_size * cfg().train.grad_accum;
     MOTIF_CHECK(stream_->size() > 0, "{}: no \"{}\" {} in the shards", cfg().data.shards,
                 cfg().data.train_split, groups() ? "groups" : "pairs");
@@ -147,20 +142,6 @@ class Trainer {
   void save_final_weights() {
     if (session_.adapter) lora::save_adapter(run_dir_ + "/adapter", *session_.adapter, session_.model);
     write_trainable(run_dir_ + "/trainable.safetensors", false);
-  }
-
-  // The evaluation split must be in the shards before any step is trained.
-  void check_eval_split() const {
-    data::PairStreamOptions o;
-    o.split = cfg().eval.split;
-    o.shuffle = false;
-    try {
-      data::PairStream probe(cfg().data.shards, o);
-    } catch (const DataError& e) {
-      throw ConfigError(fmt::format("{}: eval.split '{}': {}; build the shards with that split, choose another "
-                                    "(--set eval.split=...), or train without evaluation (--set eval.enabled=false)",
-                                    cfg().source_file, cfg().eval.split, e.what()));
-    }
   }
 
 
@@ -271,6 +252,27 @@ class Trainer {
   std::optional<double> best_metric_;
 };
 
+// The in-run evaluation a run will use, checked before any weights load: none with eval.enabled
+// false; otherwise the evaluation split must be in the shards, so no step is trained in vain.
+InRunEvaluator checked_evaluator(const TrainConfig& config, const std::string& run_dir, const InRunEvaluator& evaluate) {
+  if (!evaluate) return {};
+  if (!config.eval.enabled) {
+    log_warn("eval.enabled is false: training without in-run evaluation (no {}/best)", run_dir);
+    return {};
+  }
+  data::PairStreamOptions o;
+  o.split = config.eval.split;
+  o.shuffle = false;
+  try {
+    data::PairStream probe(config.data.shards, o);
+  } catch (const DataError& e) {
+    throw ConfigError(fmt::format("{}: eval.split '{}': {}; build the shards with that split, choose another "
+                                  "(--set eval.split=...), or train without evaluation (--set eval.enabled=false)",
+                                  config.source_file, config.eval.split, e.what()));
+  }
+  return evaluate;
+}
+
 }  // namespace
 
 TrainResult run_training(const TrainConfig& config, const InRunEvaluator& evaluate) {
@@ -282,16 +284,17 @@ TrainResult run_training(const TrainConfig& config, const InRunEvaluator& evalua
   if (fs::exists(dir + "/checkpoints") || fs::exists(dir + "/adapter")) {
     throw ConfigError(fmt::format("{}: already holds a run; use --resume {} or another --out", dir, dir));
   }
-  fs::create_directories(dir);
   const auto recorded = with_absolute_paths(config);
+  auto checked = checked_evaluator(recorded, dir, evaluate);
+  fs::create_directories(dir);
   write_text_atomically(dir + "/config.yaml", to_yaml(recorded));
-  Trainer trainer(recorded, dir, evaluate);
+  Trainer trainer(recorded, dir, std::move(checked));
   return trainer.run();
 }
 
 TrainResult resume_training(const std::string& resume_dir, const InRunEvaluator& evaluate) {
   auto config = load_train_config(resume_dir + "/config.yaml");
-  Trainer trainer(config, resume_dir, evaluate);
+  Trainer trainer(config, resume_dir, checked_evaluator(config, resume_dir, evaluate));
   trainer.restore_latest();
   return trainer.run();
 }

@@ -218,6 +218,7 @@ TEST_F(TrainerTest, MissingEvalSplitFailsBeforeTrainingUnlessEvaluationIsOff) {
   EXPECT_THAT(log, HasSubstr("eval.enabled=false"));
   EXPECT_THAT(log, Not(HasSubstr("step 1/3")));
   EXPECT_FALSE(fs::exists(run + "/checkpoints"));
+  EXPECT_FALSE(fs::exists(run + "/config.yaml"));  // checked before the run folder is made
 
   const auto off = dir + "/off";
   ASSERT_EQ(test::run_command(train_command(off, "--set train.max_steps=3 --set eval.split=holdout "
