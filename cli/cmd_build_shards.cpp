@@ -49,6 +49,8 @@ Action register_build_shards(CLI::App& app) {
                   "storyboard/flow read at most this many evenly spaced frames")
       ->capture_default_str();
   cmd->add_flag("--strict", o->strict, "fail on an unreadable demo instead of skipping it");
+  add_force_flag(cmd, o->force);
+  add_follow_symlinks_flag(cmd);
   cmd->add_option("--agent", *agent, "MotIF-1K files: human|robot (default: from the file name)");
   cmd->add_option("--category", *category,
                   "MotIF-1K files: task category (default: from the task instruction)");
@@ -87,6 +89,7 @@ Action register_build_shards(CLI::App& app) {
       llava->image_size = o->image_size;
       llava->demos_per_shard = o->demos_per_shard;
       llava->strict = o->strict;
+      llava->force = o->force;
       llava->defaults.split = o->defaults.split;
       if (!agent->empty()) llava->defaults.agent = *agent;
       if (!category->empty()) llava->defaults.category = *category;
@@ -100,6 +103,7 @@ Action register_build_shards(CLI::App& app) {
     if (!agent->empty()) o->defaults.agent = *agent;
     if (!category->empty()) o->defaults.category = *category;
     if (!embed->model.empty()) {
+      (void)data::shard_output(o->out, o->force, {});  // before minutes of model loading
       auto e = data::load_model_embedders(embed->model, embed->config, embed->tokenizer);
       o->frame_embedder = e.frames;
       o->text_embedder = e.texts;

@@ -16,7 +16,11 @@ Action register_convert(CLI::App& app) {
   cmd->add_option("--config", o->config, "config.json / YAML / preset (default: beside --in)");
   cmd->add_option("--out", *out, "output folder")->required();
   cmd->add_option("--dtype", o->dtype, "stored dtype: bf16 or f32")->required();
-  return [o, out] {
+  auto force = std::make_shared<bool>(false);
+  add_force_flag(cmd, *force);
+  return [o, out, force] {
+    const OutputTarget target{*out, OutputKind::kCheckpoint, {o->weights, o->vision, o->config}, *force};
+    check_output_folder(target);  // before the model loads
     auto spec = o->spec();
     const auto stored = spec.dtype;
     spec.dtype = at::kFloat;
@@ -24,7 +28,7 @@ Action register_convert(CLI::App& app) {
     auto loaded = weights::load_model(spec);
     log_info("loaded {} tensors ({}), skipped {} unused", loaded.report.loaded,
              weights::layout_name(loaded.report.layout), loaded.report.skipped.size());
-    weights::save_checkpoint(loaded.model, loaded.config, *out, stored,
+    weights::save_checkpoint(loaded.model, loaded.config, target, stored,
                            {{"producer", "motif convert"}, {"source", o->weights}});
     log_info("wrote {}/model.safetensors and {}/config.json", *out, *out);
   };

@@ -32,6 +32,7 @@ Action register_eval(CLI::App& app) {
   cmd->add_option("--gt", vqa->gt, "--questions: ground-truth answers JSONL (question_id, answer)");
   cmd->add_option("--image-folder", vqa->image_folder,
                   "--questions: the folder their image paths are under (default: the question file's folder)");
+  add_follow_symlinks_flag(cmd);
   auto allow_mismatch = std::make_shared<bool>(false);
   cmd->add_flag("--allow-mismatch", *allow_mismatch,
                 "--run with --shards: evaluate even when the shards' representation or image size differ from "

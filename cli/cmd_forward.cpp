@@ -5,6 +5,7 @@
 // labels) backpropagates the loss with only LoRA + projector trainable and adds grad.<name>
 // (adapter keys for LoRA, multi_modal_projector.* for the projector, as golden_lora names them).
 #include "cli/commands.h"
+#include "common/output_policy.h"
 #include "cli/forward_runner.h"
 #include "cli/model_options.h"
 
@@ -19,7 +20,10 @@ Action register_forward(CLI::App& app) {
   cmd->add_option("--out", args->out, "output .safetensors")->required();
   cmd->add_option("--adapter", args->adapter, "PEFT LoRA adapter folder to apply");
   cmd->add_flag("--grads", args->grads, "also write grad.<name> for every trainable tensor");
-  return [model, args] { run_forward(model->spec(), *args); };
+  return [model, args] {
+    check_output_file(args->out, {args->inputs, model->weights, model->config, model->vision, args->adapter});
+    run_forward(model->spec(), *args);
+  };
 }
 
 }  // namespace motif::cli

@@ -21,7 +21,11 @@ Action register_merge(CLI::App& app) {
   cmd->add_option("--adapter", *adapter, "PEFT adapter folder")->required();
   cmd->add_option("--out", *out, "output folder")->required();
   cmd->add_option("--dtype", o->dtype, "stored dtype: f32 (default) or bf16");
-  return [o, adapter, out] {
+  auto force = std::make_shared<bool>(false);
+  add_force_flag(cmd, *force);
+  return [o, adapter, out, force] {
+    const OutputTarget target{*out, OutputKind::kCheckpoint, {o->weights, o->vision, o->config, *adapter}, *force};
+    check_output_folder(target);  // before the model loads
     auto spec = o->spec();
     const auto stored = spec.dtype;
     spec.dtype = at::kFloat;  // merge in fp32, cast once when writing
@@ -32,7 +36,7 @@ Action register_merge(CLI::App& app) {
     weights::save_checkpoint(
         loaded.model,
         loaded.config,
-        *out,
+        target,
         stored,
         {{"producer", "motif merge"}, {"base", o->weights}, {"adapter", *adapter}});
     log_info("merged {} LoRA modules; wrote {}/model.safetensors and {}/config.json",

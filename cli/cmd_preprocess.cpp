@@ -5,6 +5,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "common/output_policy.h"
 #include "common/log.h"
 #include "processor/image_preprocess.h"
 #include "processor/pixel_values.h"
@@ -27,6 +28,7 @@ Action register_preprocess(CLI::App& app) {
       ->check(CLI::Range(1, 4096));
   cmd->add_option("--out", opt->out, "output .safetensors")->required();
   return [opt] {
+    check_output_file(opt->out, {opt->image});
     const cv::Mat u8 = processor::preprocess_u8(processor::load_rgb(opt->image), opt->size);  // (S, S, 3)
     weights::write_safetensors(
         opt->out,

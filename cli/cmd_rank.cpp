@@ -14,6 +14,7 @@
 #include "cli/scoring_inputs.h"
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/output_policy.h"
 #include "common/log.h"
 #include "eval/detector.h"
 #include "eval/ranking.h"
@@ -77,6 +78,7 @@ Action register_rank(CLI::App& app) {
       throw ConfigError(fmt::format("rank: --out '{}': expected a .csv or .md file name", o->out));
     }
     if (o->top < 0) throw ConfigError(fmt::format("rank: --top {} must be positive", o->top));
+    if (!o->out.empty()) check_output_file(o->out, {o->demos});
     const auto candidates = list_candidates(o->demos);
     auto session = open_detector(*det);
     InputRenderer renderer(resolve_scoring_inputs(session, *in));

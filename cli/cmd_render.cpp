@@ -4,6 +4,7 @@
 
 #include "cli/commands.h"
 #include "common/error.h"
+#include "common/output_policy.h"
 #include "data/manifest.h"
 #include "data/representation.h"
 #include "data/video_frames.h"
@@ -24,7 +25,9 @@ Action register_render(CLI::App& app) {
   cmd->add_option("--out", o->out, "output PNG")->required();
   cmd->add_option("--image-size", o->image_size, "output side (0: source resolution)")
       ->capture_default_str();
+  add_follow_symlinks_flag(cmd);
   return [o] {
+    check_output_file(o->out, {o->manifest});
     const auto demos = data::load_any_manifest(o->manifest, o->root, {});
     const auto rep = data::Representation::parse(o->representation);
     for (const auto& d : demos) {

@@ -20,6 +20,7 @@ Action register_synth(CLI::App& app) {
   cmd->add_option("--layout", o->layout,
                   "manifest (manifest.json + demos/) or motif1k (a tree shaped like the MotIF-1K release)")
       ->capture_default_str();
+  add_force_flag(cmd, o->force);
   return [o] { data::synthesize(*o); };
 }
 

@@ -1,6 +1,8 @@
 #include "cli/commands.h"
 
 #include <map>
+
+#include "data/manifest.h"
 #include <string>
 
 namespace motif::cli {
@@ -35,6 +37,18 @@ void register_all(CLI::App& app) {
   add(app, register_bench);
   add(app, register_cache_features);
   add(app, register_sweep);
+}
+
+void add_force_flag(CLI::App* cmd, bool& force) {
+  cmd->add_flag("--force", force,
+                "replace --out even when it is not a folder this command wrote (never /, $HOME, the working "
+                "directory, an input or a folder holding one)");
+}
+
+void add_follow_symlinks_flag(CLI::App* cmd) {
+  cmd->add_flag_function(
+      "--follow-symlinks", [](int64_t) { data::set_follow_symlinks(true); },
+      "let data paths lead outside their root (--root, --image-folder) through symbolic links");
 }
 
 void run_selected(CLI::App& app) {

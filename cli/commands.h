@@ -11,6 +11,13 @@ namespace motif::cli {
 using Action = std::function<void()>;
 
 void register_all(CLI::App& app);
+
+// --force for commands that replace a folder (common/output_policy.h): replace --out although it
+// holds no motif marker of its kind; /, $HOME, the working directory and inputs stay refused.
+void add_force_flag(CLI::App* cmd, bool& force);
+
+// --follow-symlinks for commands reading data under a root (data::set_follow_symlinks).
+void add_follow_symlinks_flag(CLI::App* cmd);
 void run_selected(CLI::App& app);
 
 // One per command file; add new ones to commands.cpp.

@@ -1,13 +1,33 @@
 // motif: one binary, CLI11 subcommands. Each subcommand lives in cli/cmd_<name>.cpp and only wires
 // options to library calls. Errors: "error: <message>" on stderr, exit 1 (2 for config/usage).
 #include <CLI/CLI.hpp>
+#include <c10/util/Exception.h>
+
+#include <unistd.h>
 
 #include <cstdio>
 #include <exception>
+#include <new>
+#include <string>
 
 #include "cli/commands.h"
 #include "common/error.h"
+#include "common/exit_guard.h"
 #include "kernels/threads.h"
+
+namespace {
+
+// main's exit code, through _exit when a library cannot shut down cleanly (common/exit_guard.h).
+int finish(int code) {
+  if (motif::fast_exit_requested()) {
+    std::fflush(stdout);
+    std::fflush(stderr);
+    ::_exit(code);
+  }
+  return code;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   motif::reexec_for_openmp_waiting(argv);
@@ -27,10 +47,19 @@ int main(int argc, char** argv) {
     motif::cli::run_selected(app);
   } catch (const motif::ConfigError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
-    return 2;
+    return finish(2);
+  } catch (const c10::Error& e) {
+    // A LibTorch check no seam translated: its first line, without the C++ backtrace.
+    const std::string message = e.what_without_backtrace();
+    std::fprintf(stderr, "error: %s\n", message.substr(0, message.find('\n')).c_str());
+    return finish(1);
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "error: out of memory (a size in the input or the config is larger than this machine "
+                         "can hold)\n");
+    return finish(1);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
-    return 1;
+    return finish(1);
   }
-  return 0;
+  return finish(0);
 }

@@ -41,26 +41,4 @@ std::string read_text_file(const std::string& path) {
   return ss.str();
 }
 
-void replace_directory(const std::string& tmp_dir, const std::string& dir) {
-  const std::string old = fmt::format("{}.old.{}", dir, ::getpid());
-  const bool had_old = fs::exists(dir);
-  if (had_old) fs::rename(dir, old);
-  fs::rename(tmp_dir, dir);
-  if (had_old) fs::remove_all(old);
-}
-
-void write_directory_atomically(const std::string& dir, const std::function<void(const std::string&)>& fill) {
-  const std::string tmp = fmt::format("{}.tmp.{}", dir, ::getpid());
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
-  try {
-    fill(tmp);
-    replace_directory(tmp, dir);
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove_all(tmp, ignored);
-    throw;
-  }
-}
-
 }  // namespace motif

@@ -29,13 +29,11 @@ std::vector<std::string> list_shards(const std::string& dir) {
   return out;
 }
 
-void check_shard_output_folder(const std::string& out_dir) {
-  if (out_dir.empty()) throw ConfigError("build-shards: --out is required");
-  const fs::path out(out_dir);
-  if (fs::exists(out) && !fs::is_empty(out) && !fs::exists(out / "index.json")) {
-    throw ConfigError(fmt::format("build-shards: {} exists and holds no index.json; refusing to "
-                                  "replace it", out_dir));
-  }
+OutputTarget shard_output(const std::string& out, bool force, const std::vector<std::string>& inputs) {
+  if (out.empty()) throw ConfigError("build-shards: --out is required");
+  OutputTarget target{out, OutputKind::kShards, inputs, force};
+  check_output_folder(target);
+  return target;
 }
 
 namespace {
@@ -51,7 +49,14 @@ void validate(const BuildShardsOptions& o) {
     throw ConfigError(fmt::format("build-shards: --image-size {} outside [16, 4096]", o.image_size));
   }
   if (o.demos_per_shard < 1) throw ConfigError("build-shards: --demos-per-shard must be >= 1");
-  check_shard_output_folder(o.out);
+}
+
+std::vector<std::string> inputs_of(const BuildShardsOptions& o) {
+  std::vector<std::string> inputs = o.manifests;
+  inputs.push_back(o.root);
+  for (const auto& f : o.splits.split_files) inputs.push_back(f);
+  for (const auto& [split, file] : o.splits.split_from) inputs.push_back(file);
+  return inputs;
 }
 
 std::vector<PairInfo> make_pairs(const Demo& d, const NegativePool& pool, int n, int* short_count) {
@@ -79,6 +84,7 @@ std::vector<PairInfo> make_pairs(const Demo& d, const NegativePool& pool, int n,
 
 BuildShardsSummary build_shards(const BuildShardsOptions& o) {
   validate(o);
+  const auto target = shard_output(o.out, o.force, inputs_of(o));
   const auto rep = Representation::parse(o.representation);
   std::vector<Demo> demos;
   for (const auto& m : o.manifests) {
@@ -128,7 +134,7 @@ BuildShardsSummary build_shards(const BuildShardsOptions& o) {
   BuildShardsSummary s;
   const auto t0 = std::chrono::steady_clock::now();
   int short_count = 0;
-  write_directory_atomically(out.string(), [&](const std::string& tmp) {
+  write_output_folder(target, [&](const std::string& tmp) {
     ShardFolderWriter writer(tmp, header, o.demos_per_shard, demos.size());
     for (const Demo& d : demos) {
       cv::Mat img;

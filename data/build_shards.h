@@ -1,7 +1,7 @@
 // `motif build-shards`: manifests -> representation images -> pairs -> HDF5 shards.
 //
-// Output folder (built in a temporary sibling and swapped in; an existing folder is replaced
-// only when it holds an index.json from an earlier run):
+// Output folder (common/output_policy.h: built in a temporary sibling and swapped in; an existing
+// folder is replaced only when it is a shard folder motif wrote, or with --force):
 //   <split>-NNNNN.h5   shards of at most demos_per_shard demos each, one split per shard
 //   index.json         schema version, representation, options, shards with counts, skipped demos
 #pragma once
@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "common/enum_names.h"
+#include "common/output_policy.h"
 #include "data/frame_embedding.h"
 #include "data/manifest.h"
 #include "data/split_rules.h"
@@ -33,6 +34,7 @@ struct BuildShardsOptions {
   int demos_per_shard = 256;
   NegativePoolScope negative_pool = NegativePoolScope::kSplit;
   bool strict = false;                  // unreadable demos are errors instead of skipped
+  bool force = false;                   // replace an --out that is not a motif shard folder
   int max_video_frames = 64;
   ManifestDefaults defaults;            // for MotIF-1K files
   SplitRules splits;                    // data/split_rules.h (--split-file, --split-from, fractions)
@@ -51,8 +53,9 @@ struct BuildShardsSummary {
 
 BuildShardsSummary build_shards(const BuildShardsOptions& options);
 
-// DataError unless `out` is absent, empty, or an earlier shard folder (holds index.json).
-void check_shard_output_folder(const std::string& out);
+// The shard folder `out` as an output of the policy (common/output_policy.h), checked: ConfigError
+// when it may not be replaced. `inputs` are the command's own files and folders.
+OutputTarget shard_output(const std::string& out, bool force, const std::vector<std::string>& inputs);
 
 // Sorted *.h5 files of a shard folder; DataError when the folder is missing or has none.
 std::vector<std::string> list_shards(const std::string& dir);

@@ -41,7 +41,6 @@ void validate(const LlavaShardsOptions& o) {
   }
   if (o.demos_per_shard < 1) throw ConfigError("build-shards: --demos-per-shard must be >= 1");
   if (!o.representation.empty()) (void)Representation::parse(o.representation);
-  check_shard_output_folder(o.out);
 }
 
 std::vector<ImageGroup> read_groups(const LlavaShardsOptions& o, nlohmann::json& skipped, int64_t& inexact) {
@@ -132,7 +131,10 @@ std::string representation_of_release_folder(const std::string& image) {
 }
 
 BuildShardsSummary build_shards_from_llava(const LlavaShardsOptions& o) {
+  std::vector<std::string> inputs = o.files;
+  inputs.push_back(o.image_folder);
   validate(o);
+  const auto target = shard_output(o.out, o.force, inputs);
   const auto t0 = std::chrono::steady_clock::now();
   nlohmann::json skipped_entries = nlohmann::json::array();  // unusable entries of the files, by id
   int64_t inexact = 0;
@@ -166,7 +168,7 @@ BuildShardsSummary build_shards_from_llava(const LlavaShardsOptions& o) {
   header.created_by = "motif build-shards --llava-json";
   BuildShardsSummary s;
   const fs::path out = fs::absolute(o.out).lexically_normal();
-  write_directory_atomically(out.string(), [&](const std::string& tmp) {
+  write_output_folder(target, [&](const std::string& tmp) {
     ShardFolderWriter writer(tmp, header, o.demos_per_shard, groups.size());
     for (const auto& g : groups) {
       cv::Mat image;

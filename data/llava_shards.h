@@ -30,6 +30,7 @@ struct LlavaShardsOptions {
   ManifestDefaults defaults;       // --agent, --category, --split
   processor::QuestionTemplate question = processor::QuestionTemplate::kMotif;
   bool strict = false;             // unusable entries or unreadable images are errors
+  bool force = false;              // replace an --out that is not a motif shard folder
 };
 
 BuildShardsSummary build_shards_from_llava(const LlavaShardsOptions& options);

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -31,8 +32,24 @@ std::string resolve_under_root(const std::string& root, const std::string& rel,
     throw DataError(fmt::format("{}: path '{}' escapes the root folder '{}'", what, rel,
                                 base.string()));
   }
+  if (!follow_symlinks()) {
+    std::error_code ec;
+    const auto real = fs::weakly_canonical(p, ec), real_base = fs::weakly_canonical(base, ec);
+    const fs::path real_rel = real.lexically_relative(real_base);
+    if (!ec && (real_rel.empty() || *real_rel.begin() == "..")) {
+      throw DataError(fmt::format("{}: path '{}' leads outside the root folder '{}' through a symbolic link (to {}); "
+                                  "pass --follow-symlinks to allow it", what, rel, base.string(), real.string()));
+    }
+  }
   return p.string();
 }
+
+namespace {
+std::atomic<bool> g_follow_symlinks{false};
+}  // namespace
+
+void set_follow_symlinks(bool follow) { g_follow_symlinks = follow; }
+bool follow_symlinks() { return g_follow_symlinks; }
 
 namespace detail {
 

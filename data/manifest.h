@@ -43,9 +43,15 @@ inline constexpr size_t kMaxTextBytes = 4096;
 bool is_valid_agent(const std::string& agent);
 
 // Resolves `rel` under `root` (lexically normalised); a path escaping the root is a DataError
-// naming `what` (e.g. "m.json:3: video"). Absolute paths must also lie under the root.
+// naming `what` (e.g. "m.json:3: video"). Absolute paths must also lie under the root, and so must
+// the file a symbolic link on the way leads to, unless symlinks are followed (--follow-symlinks).
 std::string resolve_under_root(const std::string& root, const std::string& rel,
                                const std::string& what);
+
+// --follow-symlinks: data paths may lead outside their root through symbolic links. A choice of
+// the whole command, set once by the command line before any data is read.
+void set_follow_symlinks(bool follow);
+bool follow_symlinks();
 
 // Loads a manifest in the schema above (format detected from the first non-space character:
 // '[' JSON list, '{' JSONL). Errors (bad JSON, missing or mistyped keys, bad agent, escaping

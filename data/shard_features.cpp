@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "common/error.h"
 
@@ -35,7 +36,11 @@ ShardFeatureWriter::ShardFeatureWriter(std::string path, const ShardHeader& head
   try {
     H5::H5File src(path_, H5F_ACC_RDONLY);
     step = "creating the copy";
-    file_ = std::make_unique<H5::H5File>(tmp_, H5F_ACC_TRUNC);
+    // Built in memory (the core driver, no backing store) and written out by finish(): HDF5 1.10
+    // crashes inside H5Ocopy and H5Fclose when a write fails, so it must never meet a full disk.
+    H5::FileAccPropList in_memory;
+    in_memory.setCore(size_t{1} << 24, /*backing=*/false);
+    file_ = std::make_unique<H5::H5File>(tmp_, H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, in_memory);
     for (const auto& name : root_links(src)) {
       if (name == "features") continue;
       step = "copying /" + name;
@@ -66,8 +71,7 @@ ShardFeatureWriter::ShardFeatureWriter(std::string path, const ShardHeader& head
     h5::write_attr(features_, "source", info_.source);
     h5::write_attr(features_, "created_by", header.created_by);
   } catch (const H5::Exception& e) {
-    features_ = H5::DataSet();
-    file_.reset();
+    (void)h5::close_in_order(features_, file_);
     std::error_code ignored;
     fs::remove(tmp_, ignored);
     throw DataError(fmt::format("{}: adding cached features: {} failed: {}", path_, step, e.getDetailMsg()));
@@ -77,12 +81,7 @@ ShardFeatureWriter::ShardFeatureWriter(std::string path, const ShardHeader& head
 ShardFeatureWriter::~ShardFeatureWriter() {
   if (!file_) return;
   Lock lock(h5::mutex());
-  try {
-    features_.close();
-    file_->close();
-  } catch (...) {
-  }
-  file_.reset();
+  (void)h5::close_in_order(features_, file_);  // an unfinished copy: its error was reported already
   std::error_code ignored;
   fs::remove(tmp_, ignored);
 }
@@ -119,15 +118,35 @@ void ShardFeatureWriter::finish() {
                                   i, num_images_));
     }
   }
+  std::string image;  // the finished file's bytes
   {
     Lock lock(h5::mutex());
     try {
       features_.close();
-      file_->close();
+      file_->flush(H5F_SCOPE_GLOBAL);
+      const ssize_t size = H5Fget_file_image(file_->getId(), nullptr, 0);
+      if (size < 0) throw H5::Exception("H5Fget_file_image", "no file image");
+      image.resize(static_cast<size_t>(size));
+      if (H5Fget_file_image(file_->getId(), image.data(), image.size()) != size) {
+        throw H5::Exception("H5Fget_file_image", "short file image");
+      }
     } catch (const H5::Exception& e) {
-      throw DataError(fmt::format("{}: closing the copy failed: {}", tmp_, e.getDetailMsg()));
+      (void)h5::close_in_order(features_, file_);
+      throw DataError(fmt::format("{}: finishing the copy failed: {}", tmp_, e.getDetailMsg()));
     }
-    file_.reset();
+    const auto error = h5::close_in_order(features_, file_);
+    if (!error.empty()) throw DataError(fmt::format("{}: closing the copy failed: {}", tmp_, error));
+  }
+  {
+    std::ofstream out(tmp_, std::ios::binary | std::ios::trunc);
+    out.write(image.data(), static_cast<std::streamsize>(image.size()));
+    out.flush();
+    if (!out) {
+      out.close();
+      std::error_code ignored;
+      fs::remove(tmp_, ignored);
+      throw DataError(fmt::format("{}: writing the copy with cached features failed (disk full?)", tmp_));
+    }
   }
   std::error_code ec;
   fs::rename(tmp_, path_, ec);

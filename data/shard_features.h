@@ -1,8 +1,9 @@
 // Adds cached vision-tower features (/features/vision_features, schema v2) to an existing shard
 // without ever leaving a half-written shard behind: the shard is copied object by object (H5Ocopy,
-// raw chunks, no recompression) to "<path>.features.tmp.<pid>" without its old /features group,
-// the features are written there image range by image range, and finish() renames the copy over
-// <path> (atomic on POSIX). A writer destroyed before finish() removes the copy; the original
+// raw chunks, no recompression) into an in-memory HDF5 file without its old /features group, the
+// features are written there image range by image range, and finish() writes the file's image to
+// "<path>.features.tmp.<pid>" (a full disk is a clean error: HDF5 itself never writes to disk)
+// and renames it over <path> (atomic on POSIX). A writer destroyed before finish() removes the copy; the original
 // shard is untouched until the rename. A v1 shard becomes v2; an existing cache is replaced.
 //
 // Usage (motif cache-features):

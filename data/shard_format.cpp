@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "common/error.h"
+#include "common/exit_guard.h"
 
 namespace motif::data {
 
@@ -18,6 +19,25 @@ std::recursive_mutex& mutex() {
 void quiet() {
   static std::once_flag once;
   std::call_once(once, [] { H5::Exception::dontPrint(); });
+}
+
+std::string close_in_order(H5::DataSet& dataset, std::unique_ptr<H5::H5File>& file) {
+  std::string error;
+  try {
+    dataset.close();
+  } catch (const H5::Exception& e) {
+    error = e.getDetailMsg();
+  }
+  if (!file) return error;
+  try {
+    file->close();
+    file.reset();
+  } catch (const H5::Exception& e) {
+    if (error.empty()) error = e.getDetailMsg();
+    (void)file.release();  // see the header: a second close would crash in HDF5
+    request_fast_exit();   // and so would the library's shutdown (common/exit_guard.h)
+  }
+  return error;
 }
 
 namespace {

@@ -26,6 +26,7 @@
 #include <H5Cpp.h>
 
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -84,6 +85,13 @@ std::recursive_mutex& mutex();
 
 // Turns off HDF5's automatic error printing (our errors carry the detail instead).
 void quiet();
+
+// Closes `dataset`, then `file` (the order HDF5 needs), and drops the file object; "" when both
+// closed, else HDF5's message. After a failed close (a full disk) the file object is released
+// without its destructor, which would close it a second time and crash inside the library; the
+// process then ends without the library's shutdown (common/exit_guard.h), which would crash on
+// the same handle. Call with mutex() held.
+std::string close_in_order(H5::DataSet& dataset, std::unique_ptr<H5::H5File>& file);
 
 void write_strings(H5::Group& parent, const std::string& name, const std::vector<std::string>& v);
 void write_int64(H5::Group& parent, const std::string& name, const std::vector<int64_t>& v);

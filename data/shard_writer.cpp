@@ -32,12 +32,7 @@ ShardWriter::ShardWriter(std::string path, ShardHeader header)
 ShardWriter::~ShardWriter() {
   if (file_) {
     std::lock_guard<std::recursive_mutex> lock(h5::mutex());
-    try {
-      images_.close();
-      file_->close();
-    } catch (...) {
-    }
-    file_.reset();
+    (void)h5::close_in_order(images_, file_);  // an unfinished shard: its error was reported already
     std::error_code ignored;
     fs::remove(tmp_, ignored);
   }
@@ -65,7 +60,7 @@ void ShardWriter::add_group(const cv::Mat& image, const std::string& demo_id,
     H5::DataSpace mem(4, count);
     images_.write(img.data, H5::PredType::NATIVE_UINT8, mem, file_space);
   } catch (const H5::Exception& e) {
-    throw DataError(fmt::format("{}: /images: write failed: {}", tmp_, e.getDetailMsg()));
+    throw DataError(fmt::format("{}: /images: write failed (disk full?): {}", tmp_, e.getDetailMsg()));
   }
   for (const auto& p : pairs) {
     pairs_.push_back(p);
@@ -103,12 +98,15 @@ void ShardWriter::finish() {
     for (int c = 0; c < 6; ++c) h5::write_strings(pg, kPairStringFields[c], cols[static_cast<size_t>(c)]);
     H5::Group feats = f.createGroup("features");
     h5::write_attr(feats, "status", std::string("empty"));
-    images_.close();
-    f.close();
   } catch (const H5::Exception& e) {
-    throw DataError(fmt::format("{}: writing shard metadata failed: {}", tmp_, e.getDetailMsg()));
+    throw DataError(fmt::format("{}: writing shard metadata failed (disk full?): {}", tmp_, e.getDetailMsg()));
   }
-  file_.reset();
+  const auto error = h5::close_in_order(images_, file_);
+  if (!error.empty()) {
+    std::error_code ignored;
+    fs::remove(tmp_, ignored);
+    throw DataError(fmt::format("{}: closing the shard failed (disk full?): {}", tmp_, error));
+  }
   fs::rename(tmp_, path_);
 }
 

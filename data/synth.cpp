@@ -17,6 +17,7 @@
 #include "common/error.h"
 #include "common/hashing.h"
 #include "common/log.h"
+#include "common/output_policy.h"
 #include "data/manifest.h"
 #include "data/synth_motions.h"
 #include "data/synth_render.h"
@@ -147,15 +148,13 @@ SynthSummary synthesize(const SynthOptions& o) {
     throw ConfigError(fmt::format("synth: --video-format: expected frames|mp4, got {}", o.video_format));
   }
   const fs::path out = fs::absolute(o.out).lexically_normal();
-  if (fs::exists(out) && !fs::is_empty(out) && !fs::exists(out / "synth.json")) {
-    throw ConfigError(fmt::format("synth: {} exists and is not a synth output; refusing to replace it",
-                                  out.string()));
-  }
+  const OutputTarget target{out.string(), OutputKind::kSynthData, {}, o.force};
+  check_output_folder(target);
   const auto t0 = std::chrono::steady_clock::now();
   auto last_report = t0;
   SynthSummary s;
   std::vector<Demo> demos;
-  write_directory_atomically(out.string(), [&](const std::string& tmp) {
+  write_output_folder(target, [&](const std::string& tmp) {
     for (const std::string agent : {"human", "robot"}) {
       const int n = agent == "human" ? o.human : o.robot;
       const auto splits = assign_splits(n, mix(o.seed + (agent == "robot" ? 7 : 3)), o);

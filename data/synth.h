@@ -27,6 +27,7 @@ struct SynthOptions {
   // "manifest": the layout above; "motif1k": the MotIF-1K release's (data/synth_motif1k.h), with
   // synth.json beside MotIF/.
   std::string layout = "manifest";
+  bool force = false;  // replace an --out that is not a motif synth folder
 };
 
 struct SynthSummary {

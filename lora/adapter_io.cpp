@@ -8,6 +8,7 @@
 #include <torch/torch.h>
 
 #include "common/atomic_file.h"
+#include "common/output_policy.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "common/strings.h"
@@ -110,7 +111,7 @@ bool has_vision_tower_lora(const weights::TensorSource& source) {
 }  // namespace
 
 void save_adapter(const std::string& dir, const Adapter& adapter, model::Llava& model) {
-  write_directory_atomically(dir, [&](const std::string& tmp) {
+  write_output_folder({dir, OutputKind::kAdapter}, [&](const std::string& tmp) {
     std::vector<std::pair<std::string, at::Tensor>> lora;
     for (auto& item : adapter.named_parameters()) {
       lora.emplace_back(item.first, item.second.detach().to(at::kFloat).contiguous());

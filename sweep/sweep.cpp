@@ -16,6 +16,7 @@
 #include "common/install_paths.h"
 #include "common/hashing.h"
 #include "common/log.h"
+#include "common/output_policy.h"
 #include "common/yaml_reader.h"
 #include "data/build_shards.h"
 #include "data/manifest.h"
@@ -364,6 +365,7 @@ SweepRunStatus execute_run(const SweepConfig& c, const RunPlan& r) {
       if (fs::exists(r.dir)) {
         log_warn("sweep: {} seed {}: unfinished run in {} ({}); starting it again", r.cell->name, r.seed, r.dir,
                  same_config ? "no checkpoint" : "another config");
+        check_output_folder({r.dir, OutputKind::kRun, {}, false, "sweep cell"});  // only a run motif wrote
         fs::remove_all(r.dir);
       }
       result = train::run_training(r.config, eval::shard_evaluator());

@@ -14,7 +14,7 @@ add_dependencies(motif_test_support motif)
 motif_test_code(motif_test_support)
 
 # One binary per room; tests/<room>/ holds the tests of <room>/ (tests/cli/ the subcommands).
-set(MOTIF_COMMON_TEST_SRCS common/hashing_test.cpp common/install_paths_test.cpp)
+set(MOTIF_COMMON_TEST_SRCS common/hashing_test.cpp common/install_paths_test.cpp common/output_policy_test.cpp)
 motif_torch_free(${MOTIF_COMMON_TEST_SRCS})
 motif_test(common_tests SRCS ${MOTIF_COMMON_TEST_SRCS} DEPS motif_common)
 
@@ -73,5 +73,5 @@ motif_test(configs_tests
 
 motif_test(cli_tests
   SRCS cli/model_cli_test.cpp cli/data_cli_test.cpp cli/lora_cli_test.cpp cli/detector_cli_test.cpp
-       cli/demo_pipeline_test.cpp cli/install_test.cpp cli/motif1k_pipeline_test.cpp
+       cli/demo_pipeline_test.cpp cli/install_test.cpp cli/motif1k_pipeline_test.cpp cli/faults_test.cpp
   DEPS motif_eval motif_train motif_data motif_lora nlohmann_json::nlohmann_json)

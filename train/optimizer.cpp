@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include "common/error.h"
+#include "common/strings.h"
 
 namespace motif::train {
 
@@ -48,15 +49,24 @@ double TrainingOptimizer::step() {
 }
 
 void TrainingOptimizer::save(const std::string& path) {
-  torch::serialize::OutputArchive archive;
-  adamw_->save(archive);
-  archive.save_to(path);
+  try {
+    torch::serialize::OutputArchive archive;
+    adamw_->save(archive);
+    archive.save_to(path);
+  } catch (const c10::Error& e) {
+    throw Error(fmt::format("{}: cannot write the optimizer state (disk full?): {}", path, e.what_without_backtrace()));
+  }
 }
 
 void TrainingOptimizer::load(const std::string& path) {
-  torch::serialize::InputArchive archive;
-  archive.load_from(path);
-  adamw_->load(archive);
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path);
+    adamw_->load(archive);
+  } catch (const c10::Error& e) {
+    throw WeightError(fmt::format("{}: not an optimizer state this run wrote (truncated or corrupt?): {}", path,
+                                  first_line(e.what_without_backtrace())));
+  }
 }
 
 }  // namespace motif::train

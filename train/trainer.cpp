@@ -5,11 +5,14 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/folder_lock.h"
 #include "common/log.h"
+#include "common/output_policy.h"
 #include "data/pair_stream.h"
 #include "lora/adapter_io.h"
 #include "model/shared_prefix.h"
@@ -54,26 +57,117 @@ class Trainer {
   const TrainConfig& cfg() const { return session_.config; }
   bool groups() const { return session_.config.train.batch_mode == BatchMode::kGroups; }
 
+  // Continues from the newest intact checkpoint, naming each newer one that is not; with none
+  // (a kill during the first checkpoint) the run starts again from step 0. The metrics log is cut
+  // back to the resumed step.
   void restore_latest() {
-    const auto latest = latest_checkpoint();
-    MOTIF_CHECK(!latest.empty(), "{}: no checkpoint to resume from", run_dir_);
-    const auto state = nlohmann::json::parse(read_text_file(latest + "/state.json"));
-    step_ = state.at("step").get<int64_t>();
-    epoch_ = state.at("epoch").get<int>();
-    if (state.contains("best_metric") && !state.at("best_metric").is_null()) {
-      best_metric_ = state.at("best_metric").get<double>();
+    remove_write_leftovers_in(run_dir_);
+    remove_write_leftovers_in(run_dir_ + "/checkpoints");
+    const auto all = checkpoints();
+    std::optional<CheckpointContents> found;
+    for (auto it = all.rbegin(); it != all.rend() && !found; ++it) {
+      try {
+        found = read_checkpoint(*it);
+      } catch (const Error& e) {
+        log_warn("skipping checkpoint {}: {}", *it, e.what());
+      }
     }
-    stream_->restore(data::StreamState::from_json(state.at("stream").dump()));
-    auto tensors = weights::SafetensorsFile::open(latest + "/trainable.safetensors");
-    at::NoGradGuard no_grad;
+    if (found) {
+      apply(std::move(*found));
+    } else {
+      log_warn("{}: no intact checkpoint{}; starting the run again from step 0 with its config.yaml", run_dir_,
+               all.empty() ? " (the first one was never completed)" : "");
+    }
+    truncate_metrics_log();
+  }
+
+  struct CheckpointContents {
+    std::string dir;
+    int64_t step = 0;
+    int epoch = 0;
+    std::optional<double> best;
+    data::StreamState stream;
+    std::shared_ptr<weights::SafetensorsFile> file;  // keeps the mapped values alive
+    std::vector<at::Tensor> values;                  // in session_.trainable's order
+    at::Tensor rng;
+    std::unique_ptr<TrainingOptimizer> optimizer;
+  };
+
+  // All of a checkpoint is read and checked before any of it is applied, so a corrupt one leaves
+  // the trainer as it was.
+  CheckpointContents read_checkpoint(const std::string& dir) {
+    CheckpointContents c;
+    c.dir = dir;
+    const auto state_file = dir + "/state.json";
+    try {
+      const auto state = nlohmann::json::parse(read_text_file(state_file));
+      c.step = state.at("step").get<int64_t>();
+      c.epoch = state.at("epoch").get<int>();
+      if (state.contains("best_metric") && !state.at("best_metric").is_null()) {
+        c.best = state.at("best_metric").get<double>();
+      }
+      c.stream = data::StreamState::from_json(state.at("stream").dump());
+    } catch (const nlohmann::json::exception& e) {
+      throw DataError(fmt::format("{}: not a checkpoint state (expected JSON with step, epoch, stream): {}", state_file,
+                                  e.what()));
+    }
+    if (c.step < 0 || c.step > total_steps_) {
+      throw DataError(fmt::format("{}: step {} outside the run's [0, {}]", state_file, c.step, total_steps_));
+    }
+    const auto trainable_file = dir + "/trainable.safetensors";
+    auto tensors = weights::SafetensorsFile::open(trainable_file);
+    c.file = tensors;
     for (auto& [name, t] : session_.trainable) {
-      MOTIF_CHECK(tensors->contains(name), "{}/trainable.safetensors: missing \"{}\"", latest, name);
-      t.copy_(tensors->tensor(name));
+      if (!tensors->contains(name)) throw WeightError(fmt::format("{}: missing \"{}\"", trainable_file, name));
+      auto v = tensors->tensor(name);
+      if (!v.sizes().equals(t.sizes())) {
+        throw WeightError(fmt::format("{}: \"{}\" has shape {}, the run's is {}", trainable_file, name,
+                                      fmt::join(v.sizes(), "x"), fmt::join(t.sizes(), "x")));
+      }
+      c.values.push_back(v);
     }
+    if (!tensors->contains("rng.cpu")) throw WeightError(fmt::format("{}: missing \"rng.cpu\"", trainable_file));
+    c.rng = tensors->tensor("rng.cpu").clone();
+    c.optimizer = std::make_unique<TrainingOptimizer>(session_, cfg().optim);
+    c.optimizer->load(dir + "/optimizer.pt");
+    return c;
+  }
+
+  // A stream that does not fit the shards any more is an error, not a reason to skip the checkpoint.
+  void apply(CheckpointContents c) {
+    stream_->restore(c.stream);
+    at::NoGradGuard no_grad;
+    size_t k = 0;
+    for (auto& [name, t] : session_.trainable) t.copy_(c.values[k++]);
     auto generator = at::detail::getDefaultCPUGenerator();
-    generator.set_state(tensors->tensor("rng.cpu").clone());
-    optimizer_->load(latest + "/optimizer.pt");
-    log_info("resumed {} at step {}/{} (epoch {})", run_dir_, step_, total_steps_, epoch_);
+    generator.set_state(c.rng);
+    optimizer_ = std::move(c.optimizer);
+    step_ = c.step;
+    epoch_ = c.epoch;
+    best_metric_ = c.best;
+    log_info("resumed {} at step {}/{} (epoch {}) from {}", run_dir_, step_, total_steps_, epoch_, c.dir);
+  }
+
+  // metrics.jsonl keeps the lines of steps up to the resumed one (a cut-off last line goes too).
+  void truncate_metrics_log() {
+    const auto path = run_dir_ + "/metrics.jsonl";
+    if (!fs::exists(path)) return;
+    std::istringstream in(read_text_file(path));
+    std::string kept, line;
+    int dropped = 0;
+    while (std::getline(in, line)) {
+      const auto record = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
+      if (record.is_object() && record.contains("step") && record["step"].is_number_integer() &&
+          record["step"].get<int64_t>() <= step_) {
+        kept += line + "\n";
+      } else {
+        ++dropped;
+      }
+    }
+    if (dropped > 0) {
+      write_text_atomically(path, kept);
+      log_info("{}: dropped {} lines past step {}", path, dropped, step_);
+    }
   }
 
   TrainResult run() {
@@ -122,6 +216,7 @@ class Trainer {
                             {"samples_per_s", samples_per_s}, {"epoch", epoch_}}.dump()
           << "\n";
       log.flush();
+      if (!log) throw Error(fmt::format("{}/metrics.jsonl: write failed at step {} (disk full?)", run_dir_, step_));
       const bool last = step_ == total_steps_;
       // The trained weights are written before the last evaluation: a failing evaluation loses nothing.
       if (last) save_final_weights();
@@ -185,6 +280,7 @@ class Trainer {
     record["step"] = step_;
     log << record.dump() << "\n";
     log.flush();
+    if (!log) throw Error(fmt::format("{}/metrics.jsonl: write failed at step {} (disk full?)", run_dir_, step_));
     const auto& value = outcome->metric;
     if (value && (!best_metric_ || *value > *best_metric_)) {
       best_metric_ = *value;
@@ -193,6 +289,7 @@ class Trainer {
       if (cfg().trainable.vision_tower || cfg().trainable.language_model) {
         fs::create_directories(run_dir_ + "/best");
         write_trainable(run_dir_ + "/best/trainable.safetensors", false);
+        add_to_output_marker(run_dir_ + "/best", "trainable.safetensors");
       }
       log_info("new best {} {:.4f} at step {} → {}/best", enum_name(cfg().eval.metric, kEvalMetrics), *value, step_, run_dir_);
     }
@@ -208,7 +305,7 @@ class Trainer {
   void save_checkpoint() {
     const auto root = run_dir_ + "/checkpoints";
     fs::create_directories(root);
-    write_directory_atomically(fmt::format("{}/step-{:07}", root, step_), [&](const std::string& tmp) {
+    write_output_folder({fmt::format("{}/step-{:07}", root, step_), OutputKind::kRunCheckpoint}, [&](const std::string& tmp) {
       write_trainable(tmp + "/trainable.safetensors", true);
       optimizer_->save(tmp + "/optimizer.pt");
       nlohmann::json state{{"step", step_}, {"epoch", epoch_}, {"total_steps", total_steps_},
@@ -273,6 +370,25 @@ InRunEvaluator checked_evaluator(const TrainConfig& config, const std::string& r
   return evaluate;
 }
 
+// A fresh run needs a folder of its own: absent, empty, or holding only a released lock.
+void check_fresh_run_folder(const std::string& dir) {
+  if (!fs::exists(fs::symlink_status(dir))) return;
+  if (!fs::is_directory(dir)) throw ConfigError(fmt::format("--out {}: exists and is not a folder", dir));
+  if (output_marker_kind(dir) == OutputKind::kRun || fs::exists(dir + "/checkpoints") || fs::exists(dir + "/adapter") ||
+      fs::exists(dir + "/config.yaml")) {
+    throw ConfigError(fmt::format("{}: already holds a run; use --resume {} or another --out", dir, dir));
+  }
+  std::vector<std::string> others;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().filename() != kFolderLockFile) others.push_back(e.path().filename().string());
+  }
+  if (!others.empty()) {
+    std::sort(others.begin(), others.end());
+    throw ConfigError(fmt::format("--out {}: holds other files ({}{}); a run needs a folder of its own: choose another "
+                                  "--out or empty it", dir, others.front(), others.size() > 1 ? ", …" : ""));
+  }
+}
+
 }  // namespace
 
 TrainResult run_training(const TrainConfig& config, const InRunEvaluator& evaluate) {
@@ -281,18 +397,24 @@ TrainResult run_training(const TrainConfig& config, const InRunEvaluator& evalua
                                   "training", config.source_file));
   }
   const auto& dir = config.output_dir;
-  if (fs::exists(dir + "/checkpoints") || fs::exists(dir + "/adapter")) {
-    throw ConfigError(fmt::format("{}: already holds a run; use --resume {} or another --out", dir, dir));
-  }
+  check_fresh_run_folder(dir);
   const auto recorded = with_absolute_paths(config);
   auto checked = checked_evaluator(recorded, dir, evaluate);
   fs::create_directories(dir);
+  FolderLock lock(dir, "motif train");
+  check_fresh_run_folder(dir);  // another train may have started in it meanwhile
   write_text_atomically(dir + "/config.yaml", to_yaml(recorded));
+  mark_output_folder(dir, OutputKind::kRun);
   Trainer trainer(recorded, dir, std::move(checked));
   return trainer.run();
 }
 
 TrainResult resume_training(const std::string& resume_dir, const InRunEvaluator& evaluate) {
+  if (!fs::is_regular_file(resume_dir + "/config.yaml")) {
+    throw ConfigError(fmt::format("--resume {}: no config.yaml there (not a run folder, or a run that never started: "
+                                  "start it with train --config … --out {})", resume_dir, resume_dir));
+  }
+  FolderLock lock(resume_dir, "motif train --resume");
   auto config = load_train_config(resume_dir + "/config.yaml");
   Trainer trainer(config, resume_dir, checked_evaluator(config, resume_dir, evaluate));
   trainer.restore_latest();

@@ -33,9 +33,9 @@ LoadedModel load_model(const ModelSpec& spec) {
   return out;
 }
 
-void save_checkpoint(model::Llava& model, const model::LlavaConfig& config, const std::string& dir,
+void save_checkpoint(model::Llava& model, const model::LlavaConfig& config, const OutputTarget& out,
                      c10::ScalarType dtype, const std::map<std::string, std::string>& metadata) {
-  write_directory_atomically(dir, [&](const std::string& tmp) {
+  write_output_folder(out, [&](const std::string& tmp) {
     std::vector<std::pair<std::string, at::Tensor>> tensors;
     for (const auto& item : model->named_parameters(/*recurse=*/true)) {
       tensors.emplace_back(item.key(), item.value().detach().to(dtype));

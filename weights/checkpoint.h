@@ -5,6 +5,7 @@
 #include <map>
 #include <string>
 
+#include "common/output_policy.h"
 #include "model/config.h"
 #include "model/llava.h"
 #include "weights/weight_loader.h"
@@ -30,8 +31,9 @@ LoadedModel load_model(const ModelSpec& spec);
 // The config for a spec without loading weights (for tools that only need shapes).
 model::LlavaConfig resolve_config(const ModelSpec& spec);
 
-// Writes <dir>/model.safetensors + <dir>/config.json atomically (temp folder, then rename).
-void save_checkpoint(model::Llava& model, const model::LlavaConfig& config, const std::string& dir,
+// Writes OUT/model.safetensors + OUT/config.json by the output policy (common/output_policy.h:
+// temporary folder, marker, atomic swap; out.kind is kCheckpoint).
+void save_checkpoint(model::Llava& model, const model::LlavaConfig& config, const OutputTarget& out,
                      c10::ScalarType dtype, const std::map<std::string, std::string>& metadata = {});
 
 // Parameter counts per part, from shapes (works on a model built on the meta device).

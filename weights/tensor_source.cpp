@@ -114,7 +114,13 @@ std::vector<std::string> shards_from_index(const fs::path& index) {
   }
   std::vector<std::string> shards;
   for (const auto& [name, file] : j.at("weight_map").items()) {
-    const auto path = (index.parent_path() / file.get<std::string>()).string();
+    // Shards lie beside their index: a bare file name, so an index cannot open anything else.
+    const std::string shard = file.is_string() ? file.get<std::string>() : std::string();
+    if (shard.empty() || shard == "." || shard == ".." || shard.find('/') != std::string::npos) {
+      throw WeightError(fmt::format("{}: weight_map[\"{}\"]: expected the file name of a shard beside the index, "
+                                    "got {}", index.string(), name, file.is_string() ? "\"" + shard + "\"" : file.type_name()));
+    }
+    const auto path = (index.parent_path() / shard).string();
     if (std::find(shards.begin(), shards.end(), path) == shards.end()) shards.push_back(path);
   }
   for (const auto& s : shards) {

@@ -3,6 +3,9 @@
 #include <gmock/gmock.h>
 #include <torch/torch.h>
 
+#include <fstream>
+
+#include "common/output_policy.h"
 #include "tests/support/tiny_llava.h"
 
 namespace motif::lora {
@@ -107,6 +110,19 @@ TEST_F(CliLora, MergeThenForwardEqualsAdapterForward) {
                 ->info("language_model.model.layers.0.self_attn.q_proj.weight")
                 .dtype,
             "BF16");
+  // The adapter it reads, and a trained adapter folder (another kind of output), are never replaced.
+  const auto adapter_bytes = test::read_file(adapter + "/adapter_model.safetensors");
+  EXPECT_EQ(test::run_command(fmt::format("{} merge --model {} --adapter {} --out {} --force", test::motif_binary(),
+                                          test::fixture("hf-tiny"), adapter, adapter), &log), 2) << log;
+  EXPECT_THAT(log, ::testing::HasSubstr("an input of this command"));
+  EXPECT_TRUE(test::read_file(adapter + "/adapter_model.safetensors") == adapter_bytes);
+  const auto trained = dir + "/run/adapter";
+  write_output_folder({trained, OutputKind::kAdapter}, [](const std::string& tmp) {
+    std::ofstream(tmp + "/adapter_config.json") << "{}";
+  });
+  EXPECT_EQ(test::run_command(merge.substr(0, merge.rfind("--out")) + "--out " + trained, &log), 2) << log;
+  EXPECT_THAT(log, ::testing::HasSubstr("holds motif's adapter output"));
+  EXPECT_EQ(test::read_file(trained + "/adapter_config.json"), "{}");
 }
 
 }  // namespace

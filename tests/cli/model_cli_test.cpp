@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "tests/support/test_support.h"
 #include "weights/safetensors.h"
@@ -56,6 +57,47 @@ TEST(Cli, ConvertThenForwardMatchesGolden) {
                                           test::fixture("hf-tiny"), dir), &log), 0) << log;
   auto f = weights::SafetensorsFile::open(dir + "/bf16/model.safetensors");
   EXPECT_EQ(f->info("language_model.lm_head.weight").dtype, "BF16");
+}
+
+// common/output_policy.h at the command line: a checkpoint replaces its own kind only, never its
+// own input, never a folder of the user's; --force for the last, and the message says so.
+TEST(Cli, ConvertNeverDestroysWhatItDidNotWrite) {
+  const auto dir = test::temp_dir("cli");
+  const auto convert = [&](const std::string& in, const std::string& out, const std::string& extra = "") {
+    std::string log;
+    const int code = test::run_command(
+        fmt::format("{} convert --in {} --out {} --dtype f32 {}", test::motif_binary(), in, out, extra), &log);
+    return std::make_pair(code, log);
+  };
+  ASSERT_EQ(convert(test::fixture("hf-tiny"), dir + "/ckpt").first, 0);
+  const auto weights = test::read_file(dir + "/ckpt/model.safetensors");
+  // Its own source, with or without --force.
+  for (const std::string extra : {"", "--force"}) {
+    const auto [code, log] = convert(dir + "/ckpt", dir + "/ckpt", extra);
+    EXPECT_EQ(code, 2) << log;
+    EXPECT_THAT(log, HasSubstr("an input of this command"));
+  }
+  EXPECT_TRUE(test::read_file(dir + "/ckpt/model.safetensors") == weights);
+  // Its own kind again: replaced; the folder holds nothing else afterwards.
+  EXPECT_EQ(convert(test::fixture("hf-tiny"), dir + "/ckpt/").first, 0);
+  // A user's folder, or a user's file put into the checkpoint folder.
+  std::filesystem::create_directories(dir + "/photos");
+  { std::ofstream(dir + "/photos/cat.png") << "cat"; }
+  { std::ofstream(dir + "/ckpt/README.txt") << "notes"; }
+  for (const auto* target : {"/photos", "/ckpt"}) {
+    const auto [code, log] = convert(test::fixture("hf-tiny"), dir + target);
+    EXPECT_EQ(code, 2) << log;
+    EXPECT_THAT(log, HasSubstr("--force"));
+  }
+  EXPECT_EQ(test::read_file(dir + "/photos/cat.png"), "cat");
+  EXPECT_EQ(test::read_file(dir + "/ckpt/README.txt"), "notes");
+  EXPECT_EQ(convert(test::fixture("hf-tiny"), dir + "/photos", "--force").first, 0);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/photos/cat.png"));
+  // The working directory is refused even with --force.
+  std::string log;
+  EXPECT_EQ(test::run_command(fmt::format("cd {}/photos && {} convert --in {} --out . --dtype f32 --force", dir,
+                                          test::motif_binary(), test::fixture("hf-tiny")), &log), 2) << log;
+  EXPECT_THAT(log, HasSubstr("the working directory"));
 }
 
 TEST(Cli, BadInputsGiveClearErrorsAndNonZeroExit) {

@@ -76,6 +76,28 @@ TEST(Manifest, ErrorsNameFileEntryAndKey) {
   EXPECT_EQ(resolve_under_root(dir, "a/../b.png", "x"), dir + "/b.png");
 }
 
+// Containment is checked on the resolved path: a symbolic link inside the root that leads out of it
+// is refused unless --follow-symlinks; one that stays inside is fine.
+TEST(Manifest, SymlinksOutOfTheRootNeedFollowSymlinks) {
+  const std::string dir = test::temp_dir("manifest");
+  const std::string root = dir + "/root";
+  fs::create_directories(root + "/v");
+  write(dir, "secret.png", "outside");
+  write(root, "v/inside.png", "inside");
+  fs::create_symlink(dir + "/secret.png", root + "/v/h1.png");
+  fs::create_symlink(root + "/v/inside.png", root + "/v/alias.png");
+  fs::create_directory_symlink(dir, root + "/up");
+  EXPECT_EQ(resolve_under_root(root, "v/alias.png", "x"), root + "/v/alias.png");
+  EXPECT_THAT(error_of([&] { resolve_under_root(root, "v/h1.png", "m.json: entry 0: last_frame"); }),
+              HasSubstr("m.json: entry 0: last_frame: path 'v/h1.png' leads outside the root folder"));
+  EXPECT_THAT(error_of([&] { resolve_under_root(root, "up/secret.png", "x"); }), HasSubstr("--follow-symlinks"));
+  EXPECT_THAT(error_of([&] { load_manifest(write(root, "m.json", std::string("[") + kDemo + "]"), root); }),
+              HasSubstr("through a symbolic link"));
+  set_follow_symlinks(true);
+  EXPECT_EQ(resolve_under_root(root, "v/h1.png", "x"), root + "/v/h1.png");
+  set_follow_symlinks(false);
+}
+
 TEST(Manifest, ReadsMotif1kFilesAsTheyAre) {
   const std::string dir = test::temp_dir("motif1k");
   const std::string text = R"([{"traj_idx": 0, "num_steps": 38, "trajectory": [[210, 123], [211, 122]],
@@ -168,16 +190,30 @@ TEST(Cli, SynthBuildShardsInspect) {
   EXPECT_THAT(run_ok(fmt::format("build-shards --manifest {0}/a/manifest.json --root {0}/a --out {0}/s-split "
                                  "--negatives 4 --image-size 48", dir)),
               HasSubstr("got fewer than 4 negatives"));
-  // Rebuilding into the same folder replaces it; a foreign folder is refused.
-  run_ok(fmt::format("build-shards --manifest {0}/a/manifest.json --root {0}/a --out {0}/s-traj "
-                     "--representation traj --negatives 4 --image-size 48", dir));
+  // Rebuilding into the same folder replaces it; a foreign folder, or a user's file put into a
+  // shard folder, is refused (common/output_policy.h) unless --force says so.
+  const auto rebuild = fmt::format("build-shards --manifest {0}/a/manifest.json --root {0}/a --out {0}/s-traj "
+                                   "--representation traj --negatives 4 --image-size 48", dir);
+  run_ok(rebuild);
   fs::create_directories(dir + "/foreign");
   write(dir + "/foreign", "keep.txt", "mine");
   std::string out;
   EXPECT_EQ(test::run_command(fmt::format("{1} build-shards --manifest {0}/a/manifest.json --root {0}/a "
                                           "--out {0}/foreign", dir, test::motif_binary()), &out), 2);
-  EXPECT_THAT(out, HasSubstr("refusing to replace it"));
+  EXPECT_THAT(out, HasSubstr("was not written by motif as a shards folder"));
+  EXPECT_THAT(out, HasSubstr("--force"));
   EXPECT_TRUE(fs::exists(dir + "/foreign/keep.txt"));
+  write(dir + "/s-traj", "notes.txt", "mine");
+  EXPECT_EQ(test::run_command(fmt::format("{} {}", test::motif_binary(), rebuild), &out), 2);
+  EXPECT_THAT(out, HasSubstr("notes.txt"));
+  EXPECT_TRUE(fs::exists(dir + "/s-traj/notes.txt"));
+  run_ok(rebuild + " --force");
+  EXPECT_FALSE(fs::exists(dir + "/s-traj/notes.txt"));
+  // The dataset root (an input) is never replaced, --force or not.
+  EXPECT_EQ(test::run_command(fmt::format("{1} build-shards --manifest {0}/a/manifest.json --root {0}/a --out {0}/a "
+                                          "--force", dir, test::motif_binary()), &out), 2);
+  EXPECT_THAT(out, HasSubstr("input"));
+  EXPECT_TRUE(fs::exists(dir + "/a/manifest.json"));
   // The negative pool is one of its spellings, named in the error otherwise.
   EXPECT_EQ(test::run_command(fmt::format("{1} build-shards --manifest {0}/a/manifest.json --root {0}/a "
                                           "--out {0}/s-bad --negative-pool every", dir, test::motif_binary()), &out), 2);

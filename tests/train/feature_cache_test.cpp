@@ -474,7 +474,7 @@ TEST_F(FeatureCacheTest, InterruptedRewriteLeavesTheShardUntouched) {
     info.dim = 32;
     info.vision_hash = "0123456789abcdef";
     data::ShardFeatureWriter w(path, r.header(), r.num_images(), r.num_pairs(), info);
-    EXPECT_TRUE(fs::exists(w.temp_path()));
+    EXPECT_FALSE(fs::exists(w.temp_path())) << "the copy is built in memory: nothing is on disk before finish()";
     const std::vector<float> one(4 * 32, 1.f);
     w.write(0, 1, one.data());
     EXPECT_THAT(error_of([&] { w.finish(); }), HasSubstr("image 1 of"));  // not every image written

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "common/error.h"
+#include "common/folder_lock.h"
 #include "tests/support/synth_shards.h"
 #include "tests/support/test_support.h"
 #include "train/train_config.h"
@@ -57,6 +58,19 @@ struct TrainerTest : ::testing::Test {
     while (std::getline(in, line)) {
       const auto j = nlohmann::json::parse(line);
       if (j.contains("loss")) out.push_back(j.at("loss").get<double>());
+    }
+    return out;
+  }
+
+  // Each metrics.jsonl line as "step loss" (or "step eval"): what a resume must not duplicate or change.
+  static std::vector<std::string> metric_lines(const std::string& run) {
+    std::vector<std::string> out;
+    std::ifstream in(run + "/metrics.jsonl");
+    std::string line;
+    while (std::getline(in, line)) {
+      const auto j = nlohmann::json::parse(line);
+      out.push_back(fmt::format("{} {}", j.at("step").get<int64_t>(),
+                                j.contains("loss") ? fmt::format("{:.17g}", j.at("loss").get<double>()) : "eval"));
     }
     return out;
   }
@@ -205,6 +219,65 @@ TEST_F(TrainerTest, KeepsLastNCheckpointsAndRefusesToOverwriteARun) {
   EXPECT_THAT(log, HasSubstr("--resume " + run));
   EXPECT_TRUE(test::read_file(run + "/adapter/adapter_model.safetensors") == before);
   EXPECT_EQ(checkpoint_names(run), (std::vector<std::string>{"step-0000008", "step-0000012"}));
+}
+
+// The run folder under faults (train/trainer.h): a corrupt newest checkpoint is skipped by name and
+// the older one continues the run to the same adapter; the metrics log is cut back to the resumed
+// step (no duplicate lines, a cut-off line dropped); leftovers of interrupted writes are removed; a
+// run killed inside its first checkpoint starts again from step 0 on --resume; a folder another
+// process holds is refused.
+TEST_F(TrainerTest, ResumeSkipsACorruptCheckpointAndRecoversAnUnfinishedFirstOne) {
+  const auto run = dir + "/run";
+  std::string log;
+  ASSERT_EQ(test::run_command(train_command(run, "--set train.max_steps=8 --set checkpoint.every_steps=4 "
+                                                 "--set checkpoint.keep_last=3"), &log), 0) << log;
+  const auto adapter = test::read_file(run + "/adapter/adapter_model.safetensors");
+  const auto metrics = metric_lines(run);
+  const pid_t gone = [] {
+    const pid_t child = ::fork();
+    if (child == 0) ::_exit(0);
+    ::waitpid(child, nullptr, 0);
+    return child;
+  }();
+  // step 8's optimizer state cut short; a half line; leftovers of a writer that died.
+  const auto optimizer = run + "/checkpoints/step-0000008/optimizer.pt";
+  const auto bytes = test::read_file(optimizer);
+  { std::ofstream(optimizer, std::ios::binary | std::ios::trunc) << bytes.substr(0, bytes.size() / 2); }
+  { std::ofstream(run + "/metrics.jsonl", std::ios::app) << "{\"step\": 9, \"lo"; }
+  fs::create_directories(fmt::format("{}/checkpoints/step-0000012.tmp.{}", run, gone));
+  { std::ofstream(fmt::format("{}/trainable.safetensors.tmp.{}", run, gone)) << "half"; }
+
+  ASSERT_EQ(test::run_command(fmt::format("{} train --resume {}", test::motif_binary(), run), &log), 0) << log;
+  EXPECT_THAT(log, HasSubstr("skipping checkpoint " + run + "/checkpoints/step-0000008"));
+  EXPECT_THAT(log, HasSubstr("optimizer.pt"));
+  EXPECT_THAT(log, HasSubstr("at step 4/8"));
+  EXPECT_TRUE(test::read_file(run + "/adapter/adapter_model.safetensors") == adapter);
+  EXPECT_EQ(metric_lines(run), metrics) << "steps 5..8 once each, nothing else";
+  EXPECT_FALSE(fs::exists(fmt::format("{}/checkpoints/step-0000012.tmp.{}", run, gone)));
+  EXPECT_FALSE(fs::exists(fmt::format("{}/trainable.safetensors.tmp.{}", run, gone)));
+
+  // Killed inside its first checkpoint: only a temporary checkpoint folder. A fresh train points at
+  // --resume, which starts the run again and ends where the uninterrupted run did.
+  const auto first = dir + "/first";
+  ASSERT_EQ(test::run_command(train_command(first, "--set train.max_steps=8 --set checkpoint.every_steps=4 "
+                                                   "--set checkpoint.keep_last=3"), &log), 0) << log;
+  fs::remove_all(first + "/adapter");
+  fs::remove_all(first + "/checkpoints/step-0000008");
+  fs::rename(first + "/checkpoints/step-0000004", fmt::format("{}/checkpoints/step-0000004.tmp.{}", first, gone));
+  EXPECT_NE(test::run_command(train_command(first, "--set train.max_steps=8"), &log), 0) << log;
+  EXPECT_THAT(log, HasSubstr("--resume " + first));
+  ASSERT_EQ(test::run_command(fmt::format("{} train --resume {}", test::motif_binary(), first), &log), 0) << log;
+  EXPECT_THAT(log, HasSubstr("starting the run again from step 0"));
+  EXPECT_TRUE(test::read_file(first + "/adapter/adapter_model.safetensors") == adapter);
+  EXPECT_EQ(metric_lines(first), metrics);
+
+  // Another process holds the folder (a train still running): refused, naming it; nothing changes.
+  {
+    FolderLock held(run, "motif train (test)");
+    EXPECT_NE(test::run_command(fmt::format("{} train --resume {}", test::motif_binary(), run), &log), 0) << log;
+    EXPECT_THAT(log, HasSubstr("in use by another process (pid " + std::to_string(::getpid())));
+  }
+  EXPECT_TRUE(test::read_file(run + "/adapter/adapter_model.safetensors") == adapter);
 }
 
 // An evaluation split the shards lack is an error before the first step (nothing trained is lost);

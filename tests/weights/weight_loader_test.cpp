@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "common/error.h"
 #include "tests/support/test_support.h"
@@ -15,6 +16,7 @@
 namespace motif::weights {
 namespace {
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 std::vector<std::pair<std::string, at::Tensor>> fixture_tensors() {
   auto f = SafetensorsFile::open(test::fixture("hf-tiny/model.safetensors"));
@@ -65,6 +67,24 @@ TEST(WeightLoader, TruncatedShardNamesTheShard) {
   const auto msg = load_error(dir + "/sharded");
   EXPECT_THAT(msg, HasSubstr(shard));
   EXPECT_THAT(msg, HasSubstr("truncated"));
+}
+
+// An index names shards beside itself only: a path in weight_map could open any file.
+TEST(WeightLoader, IndexEntriesOutsideTheFolderAreRefused) {
+  const auto dir = test::temp_dir("loader");
+  std::filesystem::copy(test::fixture("hf-tiny/sharded-hf"), dir + "/sharded");
+  const auto index = dir + "/sharded/model.safetensors.index.json";
+  const auto original = nlohmann::json::parse(test::read_file(index));
+  for (const nlohmann::json& entry : {nlohmann::json("../../../etc/passwd"), nlohmann::json("/etc/passwd"),
+                                      nlohmann::json("sub/model.safetensors"), nlohmann::json(7)}) {
+    auto j = original;
+    j["weight_map"].begin().value() = entry;
+    std::ofstream(index, std::ios::trunc) << j.dump();
+    const auto msg = load_error(dir + "/sharded");
+    EXPECT_THAT(msg, HasSubstr(index)) << entry;
+    EXPECT_THAT(msg, HasSubstr("expected the file name of a shard beside the index")) << entry;
+    EXPECT_THAT(msg, Not(HasSubstr("root:"))) << "the file's bytes are never echoed";
+  }
 }
 
 TEST(WeightLoader, MissingShardAndCorruptPickleAreNamed) {
