@@ -2,6 +2,7 @@
 // options to library calls. Errors: "error: <message>" on stderr, exit 1 (2 for config/usage).
 #include <CLI/CLI.hpp>
 #include <c10/util/Exception.h>
+#include <opencv2/core/utils/logger.hpp>
 
 #include <unistd.h>
 
@@ -13,6 +14,7 @@
 #include "cli/commands.h"
 #include "common/error.h"
 #include "common/exit_guard.h"
+#include "common/image_limits.h"
 #include "kernels/threads.h"
 
 namespace {
@@ -31,11 +33,30 @@ int finish(int code) {
 
 int main(int argc, char** argv) {
   motif::reexec_for_openmp_waiting(argv);
+  motif::apply_image_pixel_limit();
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
   CLI::App app{"motif: MotIF motion success detection with LLaVA-1.5 (C++ / LibTorch)"};
   app.require_subcommand(1);
   int threads = 0;
   app.add_option("--threads", threads, "intra-op threads (default: all cores)")->check(CLI::Range(0, motif::kMaxThreads));
   motif::cli::register_all(app);
+  // The first word that is not a global option names the command; CLI11 alone would only say
+  // "A subcommand is required" for a misspelt one.
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word == "--threads") {
+      ++i;
+      continue;
+    }
+    if (word.empty() || word[0] == '-') continue;
+    bool known = false;
+    for (const auto* sub : app.get_subcommands({})) known |= sub->get_name() == word;
+    if (!known) {
+      std::fprintf(stderr, "error: unknown command '%s' (motif --help lists them)\n", word.c_str());
+      return 2;
+    }
+    break;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/fault_points.h"
 
 namespace motif {
 namespace fs = std::filesystem;
@@ -15,7 +16,9 @@ void write_atomically(const std::string& path, const std::function<void(const st
   const std::string tmp = fmt::format("{}.tmp.{}", path, ::getpid());
   try {
     write(tmp);
+    fault_point("file written, before its rename");
     fs::rename(tmp, path);
+    fault_point("file renamed into place");
   } catch (...) {
     std::error_code ignored;
     fs::remove(tmp, ignored);
@@ -34,6 +37,8 @@ void write_text_atomically(const std::string& path, const std::string& text) {
 }
 
 std::string read_text_file(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw Error(fmt::format("{}: is a folder; a file was expected here", path));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(fmt::format("{}: cannot open for reading (missing file?)", path));
   std::ostringstream ss;

@@ -14,6 +14,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/fault_points.h"
 #include "common/log.h"
 
 namespace motif {
@@ -105,6 +106,7 @@ void swap_in(const fs::path& tmp, const fs::path& dir) {
   int err = errno;
   if (err == EEXIST || err == ENOTEMPTY) {
     if (::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) == 0) {
+      fault_point("versions exchanged, before the old one is removed");
       std::error_code ignored;
       fs::remove_all(tmp, ignored);
       return;
@@ -119,6 +121,7 @@ void swap_in(const fs::path& tmp, const fs::path& dir) {
   const fs::path old = dir.string() + fmt::format(".old.{}", ::getpid());
   const bool had_old = fs::exists(fs::symlink_status(dir));
   if (had_old) fs::rename(dir, old);
+  fault_point("old version moved away, before the new one moves in");
   fs::rename(tmp, dir);
   if (had_old) fs::remove_all(old);
 }
@@ -292,6 +295,7 @@ void write_output_folder(const OutputTarget& t, const std::function<void(const s
   fs::create_directories(tmp);
   try {
     fill(tmp.string());
+    fault_point("folder filled, before its marker");
     nlohmann::json files = nlohmann::json::array();
     std::vector<std::string> names;
     for (const auto& e : fs::directory_iterator(tmp)) names.push_back(e.path().filename().string());
@@ -299,7 +303,9 @@ void write_output_folder(const OutputTarget& t, const std::function<void(const s
     for (const auto& n : names) files.push_back(n);
     write_marker(tmp, t.kind, files);  // last: a folder with its marker is complete
     check_output_folder(t);            // another writer may have put something there meanwhile
+    fault_point("folder complete, before the swap");
     swap_in(tmp, dir);
+    fault_point("folder swapped in");
   } catch (...) {
     fs::remove_all(tmp, ignored);
     throw;

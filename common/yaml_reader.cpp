@@ -1,5 +1,7 @@
 #include "common/yaml_reader.h"
 
+#include <filesystem>
+
 #include <map>
 
 #include "common/install_paths.h"
@@ -103,6 +105,10 @@ void apply_yaml_override(YAML::Node& root, const std::string& assignment) {
 
 YAML::Node load_yaml_file(const std::string& path, const std::string& what) {
   const std::string resolved = resolve_shipped(path);
+  std::error_code ec;
+  if (std::filesystem::is_directory(resolved, ec)) {
+    throw ConfigError(fmt::format("{}: is a folder; {} is a YAML file", path, what));
+  }
   try {
     return YAML::LoadFile(resolved);
   } catch (const YAML::BadFile&) {

@@ -87,7 +87,7 @@ Demo DemoFolderLoader::load(const std::string& dir) {
     nlohmann::json j;
     try {
       j = nlohmann::json::parse(ss.str());
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for numbers past double
       throw DataError(fmt::format("{}: not valid JSON ({})", traj_file.string(), e.what()));
     }
     if (j.is_object()) {

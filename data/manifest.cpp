@@ -59,7 +59,7 @@ namespace {
 json parse_jsonl_line(const std::string& line, const std::string& path, int64_t line_no) {
   try {
     return json::parse(line);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers past double
     throw DataError(fmt::format("{}:{}: invalid JSONL line: {}", path, line_no, e.what()));
   }
 }
@@ -77,7 +77,7 @@ std::vector<json> parse_json_entries(const std::string& path) {
     try {
       json all = json::parse(text);
       for (auto& e : all) entries.push_back(std::move(e));
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers past double
       throw DataError(fmt::format("{}: invalid JSON: {}", path, e.what()));
     }
   } else {

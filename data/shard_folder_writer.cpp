@@ -2,6 +2,7 @@
 
 #include <filesystem>
 
+#include "common/fault_points.h"
 #include "common/log.h"
 
 namespace motif::data {
@@ -20,6 +21,7 @@ void ShardFolderWriter::close() {
 
 void ShardFolderWriter::add_group(const cv::Mat& image, const std::string& demo_id, const std::string& split,
                                   const std::vector<PairInfo>& pairs) {
+  fault_point("before a demo is added to a shard");
   if (writer_ && (split_ != split || writer_->num_images() >= demos_per_shard_)) close();
   if (!writer_) {
     split_ = split;

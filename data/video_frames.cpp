@@ -9,15 +9,24 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/image_limits.h"
+#include "common/strings.h"
 
 namespace motif::data {
 namespace fs = std::filesystem;
 
 cv::Mat read_rgb_image(const std::string& path) {
-  cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
+  cv::Mat bgr;
+  try {
+    bgr = cv::imread(path, cv::IMREAD_COLOR);
+  } catch (const cv::Exception& e) {  // e.g. a header claiming more than the pixel limit
+    throw DataError(fmt::format("{}: cannot read image (more than {} pixels, or corrupt): {}", path, kMaxImagePixels,
+                                first_line(e.what())));
+  }
   if (bgr.empty()) {
     throw DataError(fmt::format("{}: cannot read image ({})", path,
-                                fs::exists(path) ? "undecodable" : "missing file"));
+                                fs::exists(path) ? fmt::format("undecodable, or more than {} pixels", kMaxImagePixels)
+                                                 : "missing file"));
   }
   cv::Mat rgb;
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);

@@ -97,7 +97,7 @@ LoraConfig read_adapter_config(const std::string& path) {
   json j;
   try {
     j = json::parse(read_text_file(path));
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers past double
     throw ConfigError(fmt::format("{}: not valid JSON: {}", path, e.what()));
   }
   if (!j.is_object())

@@ -7,6 +7,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/error.h"
+#include "common/image_limits.h"
+#include "common/strings.h"
 #include "processor/pil_resample.h"
 
 namespace motif::processor {
@@ -16,10 +18,17 @@ cv::Mat load_rgb(const std::string& path) {
     throw DataError(fmt::format("image '{}' does not exist or is not a file", path));
   }
   // IMREAD_UNCHANGED keeps the channel count and, like PIL, ignores EXIF orientation.
-  const cv::Mat raw = cv::imread(path, cv::IMREAD_UNCHANGED);
+  cv::Mat raw;
+  try {
+    raw = cv::imread(path, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {  // e.g. a header claiming more than the pixel limit
+    throw DataError(fmt::format("image '{}' could not be decoded (more than {} pixels, or corrupt): {}", path,
+                                kMaxImagePixels, first_line(e.what())));
+  }
   if (raw.empty()) {
     throw DataError(
-        fmt::format("image '{}' could not be decoded (corrupt or unsupported format)", path));
+        fmt::format("image '{}' could not be decoded (corrupt, unsupported format, or more than {} pixels)", path,
+                    kMaxImagePixels));
   }
   if (raw.depth() != CV_8U) {
     throw DataError(fmt::format(

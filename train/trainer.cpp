@@ -10,6 +10,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/fault_points.h"
 #include "common/folder_lock.h"
 #include "common/log.h"
 #include "common/output_policy.h"
@@ -205,6 +206,7 @@ class Trainer {
       }
       const double grad_norm = optimizer_->step();
       ++step_;
+      fault_point("training step done, before its log line");
       const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
       const double samples_per_s = static_cast<double>(samples_) / std::max(elapsed, 1e-9);  // prompts
       const double eta = elapsed / static_cast<double>(step_ - start_step) * static_cast<double>(total_steps_ - step_);

@@ -8,6 +8,7 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <fmt/ranges.h>
@@ -20,20 +21,15 @@
 namespace motif::weights {
 namespace {
 
-constexpr uint64_t kMaxHeaderSize = 100'000'000;  // safetensors MAX_HEADER_SIZE
-
 struct DTypeEntry {
   const char* name;
-  size_t size;
   c10::ScalarType scalar;
 };
 
 const std::vector<DTypeEntry>& dtype_table() {
   static const std::vector<DTypeEntry> table = {
-      {"F64", 8, at::kDouble}, {"F32", 4, at::kFloat},  {"F16", 2, at::kHalf},
-      {"BF16", 2, at::kBFloat16}, {"I64", 8, at::kLong}, {"I32", 4, at::kInt},
-      {"I16", 2, at::kShort},  {"I8", 1, at::kChar},    {"U8", 1, at::kByte},
-      {"BOOL", 1, at::kBool},
+      {"F64", at::kDouble}, {"F32", at::kFloat}, {"F16", at::kHalf},  {"BF16", at::kBFloat16}, {"I64", at::kLong},
+      {"I32", at::kInt},    {"I16", at::kShort}, {"I8", at::kChar},  {"U8", at::kByte},        {"BOOL", at::kBool},
   };
   return table;
 }
@@ -43,13 +39,6 @@ const std::vector<DTypeEntry>& dtype_table() {
 }
 
 }  // namespace
-
-size_t dtype_size(const std::string& dtype) {
-  for (const auto& e : dtype_table()) {
-    if (dtype == e.name) return e.size;
-  }
-  throw WeightError(fmt::format("unsupported safetensors dtype \"{}\"", dtype));
-}
 
 c10::ScalarType dtype_to_scalar(const std::string& dtype, const std::string& where) {
   for (const auto& e : dtype_table()) {
@@ -92,103 +81,10 @@ std::shared_ptr<SafetensorsFile> SafetensorsFile::open(const std::string& path) 
   file->map_size_ = file_size;
   const auto* bytes = static_cast<const uint8_t*>(map);
 
-  uint64_t header_size = 0;
-  for (int i = 7; i >= 0; --i) header_size = (header_size << 8) | bytes[i];
-  if (header_size > kMaxHeaderSize) {
-    fail(path, fmt::format("header length {} exceeds the limit of {} bytes (not a safetensors file?)",
-                           header_size, kMaxHeaderSize));
-  }
-  if (header_size + 8 > file_size) {
-    fail(path, fmt::format("truncated: header claims {} bytes but the file has only {} after the "
-                           "length prefix",
-                           header_size, file_size - 8));
-  }
-  const std::string header(reinterpret_cast<const char*>(bytes + 8), header_size);
-  if (header.empty() || header[0] != '{') fail(path, "header does not start with '{'");
-
-  // Detect duplicate top-level keys, which nlohmann would silently merge.
-  std::set<std::string> seen;
-  std::string duplicate;
-  nlohmann::json::parser_callback_t on_event = [&](int depth, nlohmann::json::parse_event_t event,
-                                                   nlohmann::json& parsed) {
-    if (event == nlohmann::json::parse_event_t::key && depth == 1) {
-      const auto key = parsed.get<std::string>();
-      if (!seen.insert(key).second) duplicate = key;
-    }
-    return true;
-  };
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(header, on_event);
-  } catch (const std::exception& e) {
-    fail(path, fmt::format("header is not valid JSON: {}", e.what()));
-  }
-  if (!duplicate.empty()) fail(path, fmt::format("tensor \"{}\" appears twice in the header", duplicate));
-  if (!j.is_object()) fail(path, "header is not a JSON object");
-
-  file->data_start_ = 8 + header_size;
-  const uint64_t data_size = file_size - file->data_start_;
-  std::vector<std::pair<uint64_t, uint64_t>> ranges;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string& name = it.key();
-    if (name == "__metadata__") {
-      if (!it.value().is_object()) fail(path, "__metadata__ is not an object");
-      for (auto m = it.value().begin(); m != it.value().end(); ++m) {
-        if (!m.value().is_string()) {
-          fail(path, fmt::format("__metadata__[\"{}\"] is not a string", m.key()));
-        }
-        file->metadata_[m.key()] = m.value().get<std::string>();
-      }
-      continue;
-    }
-    const auto& v = it.value();
-    const auto where = fmt::format("{}: tensor \"{}\"", path, name);
-    if (!v.is_object() || !v.contains("dtype") || !v.contains("shape") ||
-        !v.contains("data_offsets")) {
-      throw WeightError(where + ": entry needs dtype, shape and data_offsets");
-    }
-    TensorInfo info;
-    info.name = name;
-    try {
-      info.dtype = v.at("dtype").get<std::string>();
-      info.shape = v.at("shape").get<std::vector<int64_t>>();
-      const auto offsets = v.at("data_offsets").get<std::vector<uint64_t>>();
-      if (offsets.size() != 2) throw WeightError(where + ": data_offsets must have 2 entries");
-      info.begin = offsets[0];
-      info.end = offsets[1];
-    } catch (const nlohmann::json::exception& e) {
-      throw WeightError(fmt::format("{}: malformed entry: {}", where, e.what()));
-    }
-    const size_t elem = dtype_size(info.dtype);
-    uint64_t numel = 1;
-    for (auto d : info.shape) {
-      if (d < 0) throw WeightError(where + ": negative dimension");
-      numel *= static_cast<uint64_t>(d);
-    }
-    if (info.end < info.begin) throw WeightError(where + ": data_offsets end < begin");
-    if (info.end > data_size) {
-      throw WeightError(fmt::format("{}: data_offsets [{}, {}] run past the data buffer of {} bytes "
-                                    "(truncated file?)",
-                                    where, info.begin, info.end, data_size));
-    }
-    if (info.end - info.begin != numel * elem) {
-      throw WeightError(fmt::format("{}: {} {} needs {} bytes but data_offsets span {}", where,
-                                    info.dtype, fmt::join(info.shape, "x"), numel * elem,
-                                    info.end - info.begin));
-    }
-    ranges.emplace_back(info.begin, info.end);
-    file->tensors_.emplace(name, std::move(info));
-  }
-  std::sort(ranges.begin(), ranges.end());
-  uint64_t cursor = 0;
-  for (const auto& [b, e] : ranges) {
-    if (b < cursor) fail(path, fmt::format("tensor data ranges overlap at byte {}", b));
-    if (b > cursor) fail(path, fmt::format("hole in the data buffer at bytes [{}, {})", cursor, b));
-    cursor = e;
-  }
-  if (cursor != data_size) {
-    fail(path, fmt::format("data buffer has {} bytes but tensors cover {}", data_size, cursor));
-  }
+  auto header = parse_safetensors_header(bytes, file_size, path);
+  file->data_start_ = header.data_start;
+  file->tensors_ = std::move(header.tensors);
+  file->metadata_ = std::move(header.metadata);
   return file;
 }
 

@@ -14,15 +14,10 @@
 #include <utility>
 #include <vector>
 
+#include "weights/safetensors_header.h"
+
 namespace motif::weights {
 
-struct TensorInfo {
-  std::string name;
-  std::string dtype;  // safetensors spelling: F32, BF16, I64, ...
-  std::vector<int64_t> shape;
-  uint64_t begin = 0;  // relative to the data buffer
-  uint64_t end = 0;
-};
 
 class SafetensorsFile {
  public:
@@ -52,8 +47,6 @@ class SafetensorsFile {
   std::weak_ptr<SafetensorsFile> self_;
 };
 
-// Bytes per element for a safetensors dtype string; throws for unknown dtypes.
-size_t dtype_size(const std::string& dtype);
 std::string dtype_name(c10::ScalarType type);
 c10::ScalarType dtype_to_scalar(const std::string& dtype, const std::string& where);
 

@@ -81,8 +81,13 @@ LoadReport load_weights(torch::nn::Module& model, const model::LlavaConfig& conf
     if (!optional) missing.push_back(fmt::format("{} {}", item.key(), shape_str(item.value().sizes())));
   }
   if (!missing.empty() || !unexpected.empty() || !wrong_shape.empty()) {
-    std::string msg = fmt::format("cannot load {} (layout: {}):", source.description(),
-                                  layout_name(report.layout));
+    // The first line is the whole finding; the tensors follow, one list per kind.
+    std::vector<std::string> counts;
+    if (!missing.empty()) counts.push_back(fmt::format("{} missing", missing.size()));
+    if (!wrong_shape.empty()) counts.push_back(fmt::format("{} of the wrong shape", wrong_shape.size()));
+    if (!unexpected.empty()) counts.push_back(fmt::format("{} unexpected", unexpected.size()));
+    std::string msg = fmt::format("cannot load {} (layout: {}): {} tensor(s), listed below", source.description(),
+                                  layout_name(report.layout), fmt::join(counts, ", "));
     if (!missing.empty()) msg += fmt::format("\n  {} missing tensor(s):{}", missing.size(), list(missing));
     if (!wrong_shape.empty()) {
       msg += fmt::format("\n  {} tensor(s) of the wrong shape:{}", wrong_shape.size(), list(wrong_shape));

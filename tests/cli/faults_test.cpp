@@ -18,33 +18,6 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-// Every regular file under `path` (or the file itself) with its bytes.
-std::map<std::string, std::string> snapshot(const std::string& path) {
-  std::map<std::string, std::string> files;
-  if (fs::is_regular_file(path)) {
-    files[""] = test::read_file(path);
-    return files;
-  }
-  if (!fs::exists(path)) return files;
-  for (const auto& e : fs::recursive_directory_iterator(path)) {
-    if (e.is_regular_file() && e.path().filename() != ".motif-lock") {
-      files[fs::relative(e.path(), path).string()] = test::read_file(e.path().string());
-    }
-  }
-  return files;
-}
-
-// Names beside `path` that a write leaves behind ("<name>.tmp.<pid>", "<name>.old.<pid>").
-std::vector<std::string> leftovers(const std::string& path) {
-  std::vector<std::string> found;
-  const auto name = fs::path(path).filename().string();
-  for (const auto& e : fs::directory_iterator(fs::path(path).parent_path())) {
-    const auto entry = e.path().filename().string();
-    if (entry.rfind(name + ".tmp.", 0) == 0 || entry.rfind(name + ".old.", 0) == 0) found.push_back(entry);
-  }
-  return found;
-}
-
 struct Faults : ::testing::Test {
   static std::string dir;
   static std::string m;  // motif --threads 1
@@ -72,14 +45,14 @@ struct Faults : ::testing::Test {
                                                 int blocks = 2) {
     std::string log;
     ASSERT_EQ(test::run_command(command, &log), 0) << command << "\n" << log;
-    const auto before = snapshot(output);
+    const auto before = test::snapshot(output);
     ASSERT_FALSE(before.empty()) << output;
     const int code = test::run_command(fmt::format("ulimit -f {}; trap '' XFSZ; {}", blocks, command), &log);
     EXPECT_TRUE(code == 1 || code == 2) << "exit " << code << " (a signal is 128+N) for " << command << "\n" << log;
     EXPECT_THAT(log, HasSubstr("error: ")) << command;
     EXPECT_THAT(log, ::testing::Not(HasSubstr("Exception raised from"))) << "a backtrace:\n" << log;
-    EXPECT_TRUE(snapshot(output) == before) << output << " changed after a failed write by " << command;
-    EXPECT_TRUE(leftovers(output).empty()) << fmt::format("{}", fmt::join(leftovers(output), ", "));
+    EXPECT_TRUE(test::snapshot(output) == before) << output << " changed after a failed write by " << command;
+    EXPECT_TRUE(test::write_leftovers(output).empty()) << fmt::format("{}", fmt::join(test::write_leftovers(output), ", "));
     ASSERT_EQ(test::run_command(command, &log), 0) << "the rerun with room failed: " << command << "\n" << log;
   }
 };

@@ -78,6 +78,31 @@ int run_command(const std::string& command, std::string* output) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+std::map<std::string, std::string> snapshot(const std::string& path) {
+  std::map<std::string, std::string> files;
+  if (fs::is_regular_file(path)) {
+    files[""] = read_file(path);
+    return files;
+  }
+  if (!fs::exists(path)) return files;
+  for (const auto& e : fs::recursive_directory_iterator(path)) {
+    if (e.is_regular_file() && e.path().filename() != ".motif-lock") {
+      files[fs::relative(e.path(), path).string()] = read_file(e.path().string());
+    }
+  }
+  return files;
+}
+
+std::vector<std::string> write_leftovers(const std::string& path) {
+  std::vector<std::string> found;
+  const auto name = fs::path(path).filename().string();
+  for (const auto& e : fs::directory_iterator(fs::path(path).parent_path())) {
+    const auto entry = e.path().filename().string();
+    if (entry.rfind(name + ".tmp.", 0) == 0 || entry.rfind(name + ".old.", 0) == 0) found.push_back(entry);
+  }
+  return found;
+}
+
 Diff diff(const at::Tensor& actual, const at::Tensor& expected) {
   Diff d;
   auto a = actual.detach().to(at::kDouble).reshape(-1);

@@ -5,7 +5,9 @@
 #include <ATen/core/Tensor.h>
 #include <gtest/gtest.h>
 
+#include <map>
 #include <string>
+#include <vector>
 
 namespace motif::test {
 
@@ -29,6 +31,13 @@ std::string build_dir();
 
 // Runs a shell command, returns its exit code; stdout+stderr captured into *output if given.
 int run_command(const std::string& command, std::string* output = nullptr);
+
+// Every regular file under `path` (or the file itself, as ""), relative name -> bytes; a
+// folder's lock file is left out. Empty when `path` does not exist.
+std::map<std::string, std::string> snapshot(const std::string& path);
+
+// What interrupted writes left beside `path`: "<name>.tmp.<pid>", "<name>.old.<pid>".
+std::vector<std::string> write_leftovers(const std::string& path);
 
 struct Diff {
   double max_abs = 0.0;

@@ -105,6 +105,12 @@ TEST(Safetensors, LyingHeaderIsRejected) {
   EXPECT_THAT(message_of([&] { SafetensorsFile::open(path); }), HasSubstr("twice"));
   make(R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})", 8);
   EXPECT_THAT(message_of([&] { SafetensorsFile::open(path); }), HasSubstr("cover"));
+  // Shapes whose element or byte count wraps around 64 bits (2^32 x 2^32 elements; 2^62 F32s) would
+  // otherwise match an empty span.
+  make(R"({"w":{"dtype":"F32","shape":[4294967296,4294967296],"data_offsets":[0,0]}})", 0);
+  EXPECT_THAT(message_of([&] { SafetensorsFile::open(path); }), HasSubstr("more elements than 64 bits count"));
+  make(R"({"w":{"dtype":"F32","shape":[4611686018427387904],"data_offsets":[0,0]}})", 0);
+  EXPECT_THAT(message_of([&] { SafetensorsFile::open(path); }), HasSubstr("needs more bytes than 64 bits count"));
   std::string huge(8, '\0');
   uint64_t n = 1ull << 40;
   std::memcpy(huge.data(), &n, 8);

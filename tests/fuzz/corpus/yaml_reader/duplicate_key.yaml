@@ -1,0 +1,2 @@
+max_steps: 10
+max_steps: 20
