@@ -1,8 +1,9 @@
-// Faults against the built binary (docs/outputs.md): every writing command on a full disk — a
+// Faults against the built binary (docs/outputs.md). Every writing command on a full disk — a
 // file-size limit (RLIMIT_FSIZE, `ulimit -f`) with SIGXFSZ ignored, so writes fail with EFBIG as
 // on a full filesystem — ends with one clean error line and exit 1 or 2, never a signal; the output
 // it would have replaced is intact byte for byte, no temporary file is left beside it, and the same
-// command succeeds once there is room.
+// command succeeds once there is room. Two writers of one output at once leave one writer's
+// complete output.
 #include <fmt/format.h>
 #include <gmock/gmock.h>
 
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "tests/support/test_support.h"
+#include "train/train_config.h"
 
 namespace motif {
 namespace {
@@ -54,6 +56,39 @@ struct Faults : ::testing::Test {
     EXPECT_TRUE(test::snapshot(output) == before) << output << " changed after a failed write by " << command;
     EXPECT_TRUE(test::write_leftovers(output).empty()) << fmt::format("{}", fmt::join(test::write_leftovers(output), ", "));
     ASSERT_EQ(test::run_command(command, &log), 0) << "the rerun with room failed: " << command << "\n" << log;
+  }
+
+  // Runs `a` and `b` at the same time; their exit codes and logs.
+  static std::pair<std::pair<int, int>, std::string> concurrently(const std::string& a, const std::string& b) {
+    const auto tag = dir + "/concurrent";
+    std::string log;
+    test::run_command(fmt::format("({0} > {2}.a.log 2>&1; echo $? > {2}.a.rc) & ({1} > {2}.b.log 2>&1; echo $? > {2}.b.rc) & "
+                                  "wait", a, b, tag), &log);
+    const int ra = std::stoi(test::read_file(tag + ".a.rc")), rb = std::stoi(test::read_file(tag + ".b.rc"));
+    return {{ra, rb}, test::read_file(tag + ".a.log") + "\n---\n" + test::read_file(tag + ".b.log")};
+  }
+
+  // Two writers of one folder output (`command` + `a_args` / + `b_args`): both succeed and the
+  // output is exactly one of the two complete versions, with nothing left beside it.
+  static void expect_one_complete_version(const std::string& command, const std::string& a_args,
+                                          const std::string& b_args, const std::string& output) {
+    std::string log;
+    std::map<std::string, std::string> versions[2];
+    for (int k = 0; k < 2; ++k) {
+      fs::remove_all(output);
+      ASSERT_EQ(test::run_command(fmt::format("{} {}", command, k == 0 ? a_args : b_args), &log), 0) << log;
+      versions[k] = test::snapshot(output);
+      ASSERT_FALSE(versions[k].empty());
+    }
+    ASSERT_NE(versions[0], versions[1]) << "the two versions must differ for the test to mean anything";
+    fs::remove_all(output);
+    const auto [codes, logs] = concurrently(command + " " + a_args, command + " " + b_args);
+    EXPECT_EQ(codes.first, 0) << logs;
+    EXPECT_EQ(codes.second, 0) << logs;
+    const auto final_version = test::snapshot(output);
+    EXPECT_TRUE(final_version == versions[0] || final_version == versions[1])
+        << output << " mixes the two writers' files (" << final_version.size() << " files)";
+    EXPECT_TRUE(test::write_leftovers(output).empty()) << fmt::format("{}", fmt::join(test::write_leftovers(output), ", "));
   }
 };
 std::string Faults::dir;
@@ -128,6 +163,41 @@ TEST_F(Faults, TrainOnAFullDiskResumesOnceThereIsRoom) {
     ASSERT_EQ(test::run_command(started ? fmt::format("{} train --resume {}", m, run) : train, &log), 0) << log;
     EXPECT_TRUE(fs::exists(run + "/adapter/adapter_model.safetensors")) << log;
   }
+}
+
+// Concurrent writers (docs/outputs.md): two synth, two convert into one folder end with one
+// writer's complete output; two train into one run folder: one runs, the other is refused, and the
+// folder is the winner's run alone.
+TEST_F(Faults, ConcurrentWritersLeaveOneCompleteVersion) {
+  expect_one_complete_version(fmt::format("{} synth --out {}/synth-c --human 2 --robot 2 --frames 8 --frame-size 48", m, dir),
+                              "--seed 1", "--seed 2", dir + "/synth-c");
+  expect_one_complete_version(fmt::format("{} convert --in {} --out {}/ckpt-c", m, test::fixture("hf-tiny"), dir),
+                              "--dtype f32", "--dtype bf16", dir + "/ckpt-c");
+}
+
+TEST_F(Faults, ConcurrentTrainsIntoOneRunFolderRunOneAndRefuseTheOther) {
+  const auto train = [&](const std::string& run, int seed) {
+    return fmt::format("{} train --config {}/configs/tiny.yaml --set tokenizer={} --set data.shards={}/shards "
+                       "--set train.max_steps=3 --set eval.enabled=false --set train.seed={} --out {}",
+                       m, test::repo_root(), test::fixture("hf-tiny/tokenizer/tokenizer.model"), dir, seed, run);
+  };
+  std::string log;
+  std::string adapters[2];
+  for (int seed = 0; seed < 2; ++seed) {
+    const auto reference = fmt::format("{}/train-ref-{}", dir, seed);
+    ASSERT_EQ(test::run_command(train(reference, seed + 1), &log), 0) << log;
+    adapters[seed] = test::read_file(reference + "/adapter/adapter_model.safetensors");
+  }
+  ASSERT_NE(adapters[0], adapters[1]);
+  const auto run = dir + "/train-c";
+  const auto [codes, logs] = concurrently(train(run, 1), train(run, 2));
+  EXPECT_TRUE((codes.first == 0) != (codes.second == 0)) << "exactly one may run:\n" << logs;
+  EXPECT_TRUE(logs.find("in use by another process") != std::string::npos ||
+              logs.find("already holds a run") != std::string::npos) << logs;
+  const int winner = codes.first == 0 ? 0 : 1;
+  EXPECT_TRUE(test::read_file(run + "/adapter/adapter_model.safetensors") == adapters[winner]) << logs;
+  EXPECT_EQ(train::load_train_config(run + "/config.yaml").train.seed, static_cast<uint64_t>(winner + 1))
+      << "the run folder's config is not the winner's";
 }
 
 }  // namespace
