@@ -1,9 +1,9 @@
 #include "cli/commands.h"
 
 #include <map>
+#include <string>
 
 #include "data/manifest.h"
-#include <string>
 
 namespace motif::cli {
 namespace {

@@ -15,6 +15,7 @@
 #include "common/error.h"
 #include "common/exit_guard.h"
 #include "common/image_limits.h"
+#include "common/strings.h"
 #include "kernels/threads.h"
 
 namespace {
@@ -34,7 +35,7 @@ int finish(int code) {
 int main(int argc, char** argv) {
   motif::reexec_for_openmp_waiting(argv);
   motif::apply_image_pixel_limit();
-  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);  // our errors name the image instead
   CLI::App app{"motif: MotIF motion success detection with LLaVA-1.5 (C++ / LibTorch)"};
   app.require_subcommand(1);
   int threads = 0;
@@ -71,8 +72,7 @@ int main(int argc, char** argv) {
     return finish(2);
   } catch (const c10::Error& e) {
     // A LibTorch check no seam translated: its first line, without the C++ backtrace.
-    const std::string message = e.what_without_backtrace();
-    std::fprintf(stderr, "error: %s\n", message.substr(0, message.find('\n')).c_str());
+    std::fprintf(stderr, "error: %s\n", motif::first_line(e.what_without_backtrace()).c_str());
     return finish(1);
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "error: out of memory (a size in the input or the config is larger than this machine "

@@ -9,8 +9,8 @@ namespace motif {
 
 inline constexpr int64_t kMaxImagePixels = int64_t{8192} * 8192;
 
-// Gives OpenCV's decoders that limit (OPENCV_IO_MAX_IMAGE_PIXELS, unless the environment sets it)
-// and keeps their warnings off stderr (the caller's error names the file). Call first in main().
+// Gives OpenCV's decoders that limit (OPENCV_IO_MAX_IMAGE_PIXELS, unless the environment sets it).
+// Call first in main(), before any image is decoded.
 void apply_image_pixel_limit();
 
 }  // namespace motif

@@ -15,6 +15,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/fault_points.h"
+#include "common/folder_lock.h"
 #include "common/log.h"
 
 namespace motif {
@@ -59,7 +60,10 @@ nlohmann::json read_marker(const fs::path& dir) {
   }
 }
 
-std::optional<OutputKind> kind_named(const std::string& name) {
+// The kind a marker names; nullopt for a missing or malformed marker.
+std::optional<OutputKind> kind_of(const nlohmann::json& marker) {
+  if (!marker.is_object() || !marker.contains("kind") || !marker["kind"].is_string()) return std::nullopt;
+  const auto name = marker["kind"].get<std::string>();
   for (auto k : {OutputKind::kCheckpoint, OutputKind::kAdapter, OutputKind::kShards, OutputKind::kSynthData,
                  OutputKind::kRun, OutputKind::kRunCheckpoint}) {
     if (name == output_kind_name(k)) return k;
@@ -143,15 +147,11 @@ const char* output_kind_name(OutputKind kind) {
 const std::vector<std::string>& run_folder_entries() {
   static const std::vector<std::string> entries{
       "config.yaml", "metrics.jsonl", "checkpoints", "adapter", "best", "trainable.safetensors",
-      "eval",        ".motif-lock",   "trained.json", "done.json"};
+      "eval",        kFolderLockFile, "trained.json", "done.json"};
   return entries;
 }
 
-std::optional<OutputKind> output_marker_kind(const std::string& dir) {
-  const auto marker = read_marker(normalised(dir));
-  if (!marker.is_object() || !marker.contains("kind") || !marker["kind"].is_string()) return std::nullopt;
-  return kind_named(marker["kind"].get<std::string>());
-}
+std::optional<OutputKind> output_marker_kind(const std::string& dir) { return kind_of(read_marker(normalised(dir))); }
 
 bool path_is_within(const std::string& inner, const std::string& outer) {
   return is_within(resolved(inner), resolved(outer));
@@ -176,12 +176,12 @@ void check_output_folder(const OutputTarget& t) {
                                   t.option));
   };
   if (real == real.root_path()) refuse("the root folder");
-  if (const char* home = std::getenv("HOME"); home && *home && is_within(resolved(home), real)) {
-    refuse(real == resolved(home) ? "your home folder" : "an ancestor of your home folder");
+  if (const char* home = std::getenv("HOME"); home && *home) {
+    const auto real_home = resolved(home);
+    if (is_within(real_home, real)) refuse(real == real_home ? "your home folder" : "an ancestor of your home folder");
   }
-  if (is_within(resolved(fs::current_path().string()), real)) {
-    refuse(real == resolved(fs::current_path().string()) ? "the working directory" : "an ancestor of the working directory");
-  }
+  const auto cwd = resolved(fs::current_path().string());
+  if (is_within(cwd, real)) refuse(real == cwd ? "the working directory" : "an ancestor of the working directory");
   for (const auto& input : t.inputs) {
     if (input.empty()) continue;
     const auto in = resolved(input);
@@ -189,7 +189,7 @@ void check_output_folder(const OutputTarget& t) {
   }
   if (fs::is_empty(dir)) return;
   const auto marker = read_marker(dir);
-  const auto found = output_marker_kind(dir.string());
+  const auto found = kind_of(marker);
   if (t.force) {
     log_warn("{} {}: replacing it (--force){}", t.option, dir.string(),
              found == t.kind ? "" : ", although it holds no motif " + kind + " marker");

@@ -27,7 +27,7 @@ namespace motif {
 enum class OutputKind {
   kCheckpoint,     // convert, merge: model.safetensors + config.json
   kAdapter,        // a PEFT adapter folder (RUN/adapter, RUN/best)
-  kShards,         // build-shards: *.h5 + index.json (+ cache-features files)
+  kShards,         // build-shards: *.h5 + index.json (cache-features rewrites the *.h5 in place)
   kSynthData,      // synth: manifest.json, synth.json, demos/ (or the MotIF-1K layout)
   kRun,            // train: a run folder
   kRunCheckpoint,  // RUN/checkpoints/step-NNNNNNN
@@ -61,8 +61,8 @@ void check_output_file(const std::string& path, const std::vector<std::string>& 
 // listing what fill wrote, swap it in. On throw the temporary folder is removed and DIR is untouched.
 void write_output_folder(const OutputTarget& target, const std::function<void(const std::string&)>& fill);
 
-// Adds `entry` (a top-level name in dir) to dir's marker file list: for files a later command adds
-// to an output folder (cache-features into a shard folder).
+// Adds `entry` (a top-level name in dir) to dir's marker file list: for a file written into an
+// output folder after its swap (train's best/trainable.safetensors beside the best adapter).
 void add_to_output_marker(const std::string& dir, const std::string& entry);
 
 // Marks a folder written in place (a run folder) with `kind` and no file list.

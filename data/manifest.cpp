@@ -12,6 +12,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/log.h"
+#include "common/output_policy.h"
 #include "data/manifest_json.h"
 
 namespace motif::data {
@@ -32,14 +33,11 @@ std::string resolve_under_root(const std::string& root, const std::string& rel,
     throw DataError(fmt::format("{}: path '{}' escapes the root folder '{}'", what, rel,
                                 base.string()));
   }
-  if (!follow_symlinks()) {
+  if (!follow_symlinks() && !path_is_within(p.string(), base.string())) {
     std::error_code ec;
-    const auto real = fs::weakly_canonical(p, ec), real_base = fs::weakly_canonical(base, ec);
-    const fs::path real_rel = real.lexically_relative(real_base);
-    if (!ec && (real_rel.empty() || *real_rel.begin() == "..")) {
-      throw DataError(fmt::format("{}: path '{}' leads outside the root folder '{}' through a symbolic link (to {}); "
-                                  "pass --follow-symlinks to allow it", what, rel, base.string(), real.string()));
-    }
+    throw DataError(fmt::format("{}: path '{}' leads outside the root folder '{}' through a symbolic link (to {}); "
+                                "pass --follow-symlinks to allow it", what, rel, base.string(),
+                                fs::weakly_canonical(p, ec).string()));
   }
   return p.string();
 }

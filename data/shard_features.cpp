@@ -2,13 +2,10 @@
 
 #include <unistd.h>
 
-#include <filesystem>
-#include <fstream>
-
+#include "common/atomic_file.h"
 #include "common/error.h"
 
 namespace motif::data {
-namespace fs = std::filesystem;
 using Lock = std::lock_guard<std::recursive_mutex>;
 
 namespace {
@@ -72,8 +69,6 @@ ShardFeatureWriter::ShardFeatureWriter(std::string path, const ShardHeader& head
     h5::write_attr(features_, "created_by", header.created_by);
   } catch (const H5::Exception& e) {
     (void)h5::close_in_order(features_, file_);
-    std::error_code ignored;
-    fs::remove(tmp_, ignored);
     throw DataError(fmt::format("{}: adding cached features: {} failed: {}", path_, step, e.getDetailMsg()));
   }
 }
@@ -81,9 +76,7 @@ ShardFeatureWriter::ShardFeatureWriter(std::string path, const ShardHeader& head
 ShardFeatureWriter::~ShardFeatureWriter() {
   if (!file_) return;
   Lock lock(h5::mutex());
-  (void)h5::close_in_order(features_, file_);  // an unfinished copy: its error was reported already
-  std::error_code ignored;
-  fs::remove(tmp_, ignored);
+  (void)h5::close_in_order(features_, file_);  // an unfinished copy (in memory): nothing on disk to remove
 }
 
 void ShardFeatureWriter::write(int64_t first, int64_t count, const void* data) {
@@ -137,24 +130,7 @@ void ShardFeatureWriter::finish() {
     const auto error = h5::close_in_order(features_, file_);
     if (!error.empty()) throw DataError(fmt::format("{}: closing the copy failed: {}", tmp_, error));
   }
-  {
-    std::ofstream out(tmp_, std::ios::binary | std::ios::trunc);
-    out.write(image.data(), static_cast<std::streamsize>(image.size()));
-    out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ignored;
-      fs::remove(tmp_, ignored);
-      throw DataError(fmt::format("{}: writing the copy with cached features failed (disk full?)", tmp_));
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp_, path_, ec);
-  if (ec) {
-    fs::remove(tmp_, ec);
-    throw DataError(fmt::format("{}: renaming the copy with cached features into place failed: {}", path_,
-                                ec.message()));
-  }
+  write_text_atomically(path_, image);  // checked writes to "<path>.tmp.<pid>", then the rename
 }
 
 }  // namespace motif::data

@@ -1,10 +1,10 @@
 // Adds cached vision-tower features (/features/vision_features, schema v2) to an existing shard
 // without ever leaving a half-written shard behind: the shard is copied object by object (H5Ocopy,
 // raw chunks, no recompression) into an in-memory HDF5 file without its old /features group, the
-// features are written there image range by image range, and finish() writes the file's image to
-// "<path>.features.tmp.<pid>" (a full disk is a clean error: HDF5 itself never writes to disk)
-// and renames it over <path> (atomic on POSIX). A writer destroyed before finish() removes the copy; the original
-// shard is untouched until the rename. A v1 shard becomes v2; an existing cache is replaced.
+// features are written there image range by image range, and finish() writes the file's image
+// atomically over <path> (write_text_atomically: a full disk is a clean error, as HDF5 itself never
+// writes to disk). A writer destroyed before finish() drops the copy; the original shard is
+// untouched until the rename. A v1 shard becomes v2; an existing cache is replaced.
 //
 // Usage (motif cache-features):
 //   ShardFeatureWriter w(path, header, num_images, num_pairs, info);  // info: dtype, tokens, dim, hash
@@ -35,9 +35,10 @@ class ShardFeatureWriter {
   // (bf16 as uint16 bit patterns), row-major.
   void write(int64_t first, int64_t count, const void* data);
 
-  // Closes the copy and renames it over the shard; DataError unless every image was written.
+  // Writes the copy over the shard; DataError unless every image was written.
   void finish();
 
+  // The in-memory copy's name ("<path>.features.tmp.<pid>"): never a file on disk.
   const std::string& temp_path() const { return tmp_; }
 
  private:

@@ -43,12 +43,7 @@ struct Files {
   }
   // A safetensors file with this header JSON and `data` bytes after it.
   std::string safetensors(const std::string& rel, const std::string& header, size_t data = 0) const {
-    std::string h = header;
-    while (h.size() % 8) h.push_back(' ');
-    std::string out(8, '\0');
-    const uint64_t n = h.size();
-    std::memcpy(out.data(), &n, 8);
-    return put(rel, out + h + std::string(data, '\0'));
+    return put(rel, test::safetensors_bytes(header, data));
   }
   // A PNG whose header claims w x h pixels (the pixel data is a token): a decompression bomb.
   std::string png_claiming(const std::string& rel, uint32_t w, uint32_t h) const {

@@ -24,7 +24,7 @@ set(MOTIF_SANITIZERS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=u
 # The parsers' sources (torch-free) as one library, instrumented for coverage (fuzzer-no-link).
 add_library(motif_fuzz_parsers STATIC
   ${MOTIF_ROOT}/common/error.cpp ${MOTIF_ROOT}/common/log.cpp ${MOTIF_ROOT}/common/atomic_file.cpp
-  ${MOTIF_ROOT}/common/yaml_reader.cpp ${MOTIF_ROOT}/common/install_paths.cpp ${MOTIF_ROOT}/common/fault_points.cpp
+  ${MOTIF_ROOT}/common/yaml_reader.cpp ${MOTIF_ROOT}/common/install_paths.cpp ${MOTIF_ROOT}/common/fault_points.cpp ${MOTIF_ROOT}/common/output_policy.cpp
   ${MOTIF_ROOT}/weights/safetensors_header.cpp
   ${MOTIF_ROOT}/data/manifest.cpp ${MOTIF_ROOT}/data/motif1k_manifest.cpp ${MOTIF_ROOT}/data/llava_files.cpp
   ${MOTIF_ROOT}/data/shard_reader.cpp ${MOTIF_ROOT}/data/shard_format.cpp ${MOTIF_ROOT}/common/exit_guard.cpp

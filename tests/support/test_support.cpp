@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -76,6 +77,15 @@ int run_command(const std::string& command, std::string* output) {
   const int status = ::pclose(pipe);
   if (output != nullptr) *output = out;
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string safetensors_bytes(const std::string& header_json, size_t data_bytes) {
+  std::string h = header_json;
+  while (h.size() % 8) h.push_back(' ');
+  std::string out(8, '\0');
+  const uint64_t n = h.size();
+  std::memcpy(out.data(), &n, 8);
+  return out + h + std::string(data_bytes, '\0');
 }
 
 std::map<std::string, std::string> snapshot(const std::string& path) {

@@ -32,6 +32,10 @@ std::string build_dir();
 // Runs a shell command, returns its exit code; stdout+stderr captured into *output if given.
 int run_command(const std::string& command, std::string* output = nullptr);
 
+// A safetensors file's bytes: the 8-byte little-endian length, `header_json` padded with spaces
+// to a multiple of 8, then `data_bytes` zero bytes (for files that lie about their contents).
+std::string safetensors_bytes(const std::string& header_json, size_t data_bytes);
+
 // Every regular file under `path` (or the file itself, as ""), relative name -> bytes; a
 // folder's lock file is left out. Empty when `path` does not exist.
 std::map<std::string, std::string> snapshot(const std::string& path);

@@ -86,12 +86,7 @@ TEST(Safetensors, LyingHeaderIsRejected) {
   const auto dir = test::temp_dir("st");
   const auto path = dir + "/lying.safetensors";
   auto make = [&](const std::string& header, size_t data_bytes) {
-    std::string h = header;
-    while (h.size() % 8) h.push_back(' ');
-    std::string out(8, '\0');
-    uint64_t n = h.size();
-    std::memcpy(out.data(), &n, 8);
-    write_bytes(path, out + h + std::string(data_bytes, '\0'));
+    write_bytes(path, test::safetensors_bytes(header, data_bytes));
   };
   make(R"({"w":{"dtype":"F32","shape":[2,2],"data_offsets":[0,12]}})", 12);
   auto msg = message_of([&] { SafetensorsFile::open(path); });
