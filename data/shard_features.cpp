@@ -49,12 +49,12 @@ ShardFeatureWriter::ShardFeatureWriter(std::string path, const ShardHeader& head
     step = "writing the root attributes";
     h5::write_root_attrs(*file_, header, num_images, num_pairs);
     step = "creating " + std::string(kVisionFeaturesDataset);
-    H5::Group group = file_->createGroup("features");
+    H5::Group group = h5::create_group(*file_, "features");
     h5::write_attr(group, "status", std::string("cached"));
     const hsize_t dims[3] = {static_cast<hsize_t>(num_images), static_cast<hsize_t>(info_.tokens),
                              static_cast<hsize_t>(info_.dim)};
     const hsize_t chunk[3] = {1, dims[1], dims[2]};
-    H5::DSetCreatPropList p;
+    H5::DSetCreatPropList p = h5::untimed_dataset();
     p.setChunk(3, chunk);
     p.setFletcher32();  // a corrupt chunk is a read error, not silently wrong features
     const auto& type = info_.dtype == "bf16" ? H5::PredType::STD_U16LE : H5::PredType::IEEE_F32LE;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include <fmt/format.h>
+
 #include "common/error.h"
 #include "common/exit_guard.h"
 
@@ -40,10 +42,26 @@ std::string close_in_order(H5::DataSet& dataset, std::unique_ptr<H5::H5File>& fi
   return error;
 }
 
+H5::DSetCreatPropList untimed_dataset() {
+  H5::DSetCreatPropList p;
+  H5Pset_obj_track_times(p.getId(), false);
+  return p;
+}
+
+H5::Group create_group(H5::Group& parent, const std::string& name) {
+  const hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+  H5Pset_obj_track_times(gcpl, false);
+  const hid_t id = H5Gcreate2(parent.getId(), name.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT);
+  H5Pclose(gcpl);
+  if (id < 0) throw H5::GroupIException("create_group", "cannot create group " + name);
+  H5Gclose(id);
+  return parent.openGroup(name);
+}
+
 namespace {
 
 H5::DSetCreatPropList chunked_1d(hsize_t n) {
-  H5::DSetCreatPropList p;
+  H5::DSetCreatPropList p = untimed_dataset();
   const hsize_t chunk = std::clamp<hsize_t>(n, 1, 8192);
   p.setChunk(1, &chunk);
   p.setDeflate(4);
@@ -71,23 +89,65 @@ std::vector<T> read_numeric(const H5::DataSet& ds, hsize_t begin, hsize_t count,
   return out;
 }
 
-H5::StrType vlen_str() {
-  H5::StrType t(H5::PredType::C_S1, H5T_VARIABLE);
+// Schema v3 stores fixed-length strings only: variable-length ones live in HDF5's global heap,
+// which HDF5 1.10 decodes without bounds checks, so a damaged shard could overflow a buffer
+// (fuzzing found it: docs/outputs.md). Strings are NUL-padded to the longest in the dataset.
+H5::StrType fixed_str(size_t bytes) {
+  H5::StrType t(H5::PredType::C_S1, std::max<size_t>(bytes, 1));
+  t.setStrpad(H5T_STR_NULLPAD);
   t.setCset(H5T_CSET_UTF8);
   return t;
+}
+
+void check_storable(const std::string& s, const std::string& name) {
+  if (s.size() > kMaxStoredStringBytes) {
+    throw DataError(fmt::format("{}: a string of {} bytes, more than the {} a shard stores", name, s.size(),
+                                kMaxStoredStringBytes));
+  }
+  if (s.find('\0') != std::string::npos) {
+    throw DataError(fmt::format("{}: a string with a NUL byte (\"{}\")", name, s.substr(0, s.find('\0'))));
+  }
+}
+
+}  // namespace
+
+H5::StrType fixed_string_type(const H5::AbstractDs& object, const char* what) {
+  if (object.getTypeClass() != H5T_STRING) throw H5::DataTypeIException(what, "expected a string type");
+  H5::StrType t = object.getStrType();
+  if (t.isVariableStr()) {
+    throw H5::DataTypeIException(what, "variable-length strings (shards before schema_version 3), which this "
+                                       "build does not read; rebuild the shards with `motif build-shards`");
+  }
+  if (t.getSize() > kMaxStoredStringBytes) {
+    throw H5::DataTypeIException(what, fmt::format("strings of {} bytes, more than the {} a shard stores",
+                                                   t.getSize(), kMaxStoredStringBytes));
+  }
+  return t;
+}
+
+namespace {
+
+std::string from_fixed(const char* p, size_t size) {
+  size_t n = 0;
+  while (n < size && p[n] != '\0') ++n;
+  return std::string(p, n);
 }
 
 }  // namespace
 
 void write_strings(H5::Group& parent, const std::string& name, const std::vector<std::string>& v) {
+  size_t width = 1;
+  for (const auto& s : v) {
+    check_storable(s, name);
+    width = std::max(width, s.size());
+  }
   const hsize_t n = v.size();
   H5::DataSpace space(1, &n);
-  const H5::StrType t = vlen_str();
+  const H5::StrType t = fixed_str(width);
   H5::DataSet ds = parent.createDataSet(name, t, space, chunked_1d(n));
-  std::vector<const char*> ptrs;
-  ptrs.reserve(v.size());
-  for (const auto& s : v) ptrs.push_back(s.c_str());
-  if (n > 0) ds.write(ptrs.data(), t);
+  std::vector<char> buf(v.size() * width, '\0');
+  for (size_t i = 0; i < v.size(); ++i) std::copy(v[i].begin(), v[i].end(), buf.begin() + i * width);
+  if (n > 0) ds.write(buf.data(), t);
 }
 
 void write_int64(H5::Group& p, const std::string& n, const std::vector<int64_t>& v) {
@@ -101,10 +161,12 @@ void write_float(H5::Group& p, const std::string& n, const std::vector<float>& v
 }
 
 void write_attr(H5::H5Object& obj, const std::string& name, const std::string& value) {
-  const H5::StrType t = vlen_str();
+  check_storable(value, name);
+  const H5::StrType t = fixed_str(value.size());
   H5::Attribute a = obj.createAttribute(name, t, H5::DataSpace(H5S_SCALAR));
-  const char* p = value.c_str();
-  a.write(t, &p);
+  std::vector<char> buf(std::max<size_t>(value.size(), 1), '\0');
+  std::copy(value.begin(), value.end(), buf.begin());
+  a.write(t, buf.data());
 }
 
 void write_attr(H5::H5Object& obj, const std::string& name, int64_t value) {
@@ -118,12 +180,12 @@ std::vector<std::string> read_strings(const H5::DataSet& ds, hsize_t begin, hsiz
   H5::DataSpace file = ds.getSpace();
   file.selectHyperslab(H5S_SELECT_SET, &count, &begin);
   H5::DataSpace mem(1, &count);
-  const H5::StrType t = vlen_str();
-  std::vector<char*> buf(count, nullptr);
+  const H5::StrType t = fixed_string_type(ds, "read_strings");
+  const size_t width = t.getSize();
+  std::vector<char> buf(count * width);
   ds.read(buf.data(), t, mem, file);
   out.reserve(count);
-  for (char* s : buf) out.emplace_back(s != nullptr ? s : "");
-  H5Dvlen_reclaim(t.getId(), mem.getId(), H5P_DEFAULT, buf.data());
+  for (hsize_t i = 0; i < count; ++i) out.push_back(from_fixed(buf.data() + i * width, width));
   return out;
 }
 
@@ -139,9 +201,11 @@ std::vector<float> read_float(const H5::DataSet& ds, hsize_t b, hsize_t c) {
 
 std::string read_string_attr(const H5::H5Object& obj, const std::string& name) {
   H5::Attribute a = obj.openAttribute(name);
-  std::string s;
-  a.read(a.getStrType(), s);
-  return s;
+  const H5::StrType t = fixed_string_type(a, "read_string_attr");
+  if (a.getSpace().getSimpleExtentNpoints() != 1) throw H5::AttributeIException("read_string_attr", "expected one string");
+  std::vector<char> buf(t.getSize());
+  a.read(t, buf.data());
+  return from_fixed(buf.data(), buf.size());
 }
 
 int64_t read_int_attr(const H5::H5Object& obj, const std::string& name) {

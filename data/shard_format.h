@@ -1,6 +1,7 @@
-// HDF5 shard schema, version 2 (documented for users in docs/shards.md). One shard holds a few
+// HDF5 shard schema, version 3 (documented for users in docs/shards.md). One shard holds a few
 // hundred demos: each rendered image once, and the demo's pairs (1 positive + N negatives)
-// referencing it. All strings are variable-length UTF-8; all datasets chunked + deflate.
+// referencing it. All strings are fixed-length UTF-8, NUL-padded to the longest of their dataset
+// (never variable-length: see shard_format.cpp); all datasets chunked + deflate.
 //
 //   /                         attrs schema_version (int32), representation, created_by,
 //                             text_similarity (strings), image_size, negatives (int32),
@@ -20,7 +21,8 @@
 //                             ("bf16" | "f32"), tokens, dim, vision_hash (weights/vision_hash.h),
 //                             source, created_by
 //
-// Version 1 = version 2 without /features/vision_features; this build reads both.
+// Versions 1 and 2 (v1 = v2 without /features/vision_features) stored variable-length strings;
+// this build refuses them with a hint to rebuild.
 #pragma once
 
 #include <H5Cpp.h>
@@ -33,8 +35,9 @@
 
 namespace motif::data {
 
-constexpr int kShardSchemaVersion = 2;         // what this build writes
-constexpr int kOldestReadableShardSchemaVersion = 1;  // v1: no cached features
+constexpr int kShardSchemaVersion = 3;                // what this build writes
+constexpr int kOldestReadableShardSchemaVersion = 3;  // v1, v2: variable-length strings
+constexpr size_t kMaxStoredStringBytes = 65536;       // any one string (texts: data/manifest.h)
 
 // Per-shard constants, stored as root attributes.
 struct ShardHeader {
@@ -100,12 +103,20 @@ void write_float(H5::Group& parent, const std::string& name, const std::vector<f
 void write_attr(H5::H5Object& obj, const std::string& name, const std::string& value);
 void write_attr(H5::H5Object& obj, const std::string& name, int64_t value);
 
+// Reproducible files: datasets and groups are created without modification times (HDF5 records
+// them by default), so the same inputs give the same shard, byte for byte.
+H5::DSetCreatPropList untimed_dataset();
+H5::Group create_group(H5::Group& parent, const std::string& name);
+
 // Range reads of 1-D datasets; H5::Exception propagates (callers add the file and dataset).
 std::vector<std::string> read_strings(const H5::DataSet& ds, hsize_t begin, hsize_t count);
 std::vector<int64_t> read_int64(const H5::DataSet& ds, hsize_t begin, hsize_t count);
 std::vector<uint8_t> read_uint8(const H5::DataSet& ds, hsize_t begin, hsize_t count);
 std::vector<float> read_float(const H5::DataSet& ds, hsize_t begin, hsize_t count);
 std::string read_string_attr(const H5::H5Object& obj, const std::string& name);
+// The stored type of a string dataset or attribute; throws H5::DataTypeIException (`what` as its
+// function) unless it is a fixed-length string of at most kMaxStoredStringBytes.
+H5::StrType fixed_string_type(const H5::AbstractDs& object, const char* what);
 int64_t read_int_attr(const H5::H5Object& obj, const std::string& name);
 
 // The root attributes of a shard: header (schema_version = kShardSchemaVersion) and counts.

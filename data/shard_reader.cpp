@@ -82,7 +82,17 @@ ShardReader::ShardReader(const std::string& path) : path_(path) {
       fail(name, fmt::format("expected {} elements, got {}", expected, n));
     }
   };
+  // String datasets: fixed-length only, checked before any is read.
+  auto check_strings = [&](const H5::DataSet& ds, const std::string& name) {
+    try {
+      (void)h5::fixed_string_type(ds, "open");
+    } catch (const H5::Exception& e) {
+      fail(name, e.getDetailMsg());
+    }
+  };
   H5::DataSet split_ds = open_ds("/image_meta/split");
+  check_strings(split_ds, "/image_meta/split");
+  check_strings(open_ds("/image_meta/demo_id"), "/image_meta/demo_id");
   H5::DataSet off_ds = open_ds("/image_meta/pair_offsets");
   check_len(split_ds, "/image_meta/split", num_images_);
   check_len(off_ds, "/image_meta/pair_offsets", num_images_ + 1);
@@ -96,6 +106,7 @@ ShardReader::ShardReader(const std::string& path) : path_(path) {
     const std::string name = std::string("/pairs/") + kPairStringFields[c];
     strings_[c] = open_ds(name);
     check_len(strings_[c], name, num_pairs_);
+    check_strings(strings_[c], name);
   }
   try {
     image_splits_ = h5::read_strings(split_ds, 0, static_cast<hsize_t>(num_images_));
@@ -125,7 +136,6 @@ void ShardReader::open_features() {
     fail(name, fmt::format("cannot look up ({})", e.getDetailMsg()));
   }
   if (!exists) return;
-  if (header_.schema_version < 2) fail(name, "present in a schema_version 1 shard (expected >= 2)");
   features_ = open_ds(name);
   std::string attr;
   try {

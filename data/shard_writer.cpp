@@ -20,7 +20,7 @@ ShardWriter::ShardWriter(std::string path, ShardHeader header)
     const hsize_t s = static_cast<hsize_t>(header_.image_size);
     const hsize_t dims[4] = {0, s, s, 3}, maxdims[4] = {H5S_UNLIMITED, s, s, 3};
     const hsize_t chunk[4] = {1, s, s, 3};
-    H5::DSetCreatPropList p;
+    H5::DSetCreatPropList p = h5::untimed_dataset();
     p.setChunk(4, chunk);
     p.setDeflate(4);
     images_ = file_->createDataSet("images", H5::PredType::STD_U8LE, H5::DataSpace(4, dims, maxdims), p);
@@ -78,11 +78,11 @@ void ShardWriter::finish() {
   try {
     H5::H5File& f = *file_;
     h5::write_root_attrs(f, header_, num_images_, num_pairs());
-    H5::Group meta = f.createGroup("image_meta");
+    H5::Group meta = h5::create_group(f, "image_meta");
     h5::write_strings(meta, "demo_id", demo_ids_);
     h5::write_strings(meta, "split", splits_);
     h5::write_int64(meta, "pair_offsets", offsets_);
-    H5::Group pg = f.createGroup("pairs");
+    H5::Group pg = h5::create_group(f, "pairs");
     h5::write_int64(pg, "image_index", pair_image_);
     std::vector<uint8_t> labels;
     std::vector<float> sims;
@@ -96,7 +96,7 @@ void ShardWriter::finish() {
     h5::write_uint8(pg, "label", labels);
     h5::write_float(pg, "similarity", sims);
     for (int c = 0; c < 6; ++c) h5::write_strings(pg, kPairStringFields[c], cols[static_cast<size_t>(c)]);
-    H5::Group feats = f.createGroup("features");
+    H5::Group feats = h5::create_group(f, "features");
     h5::write_attr(feats, "status", std::string("empty"));
   } catch (const H5::Exception& e) {
     throw DataError(fmt::format("{}: writing shard metadata failed (disk full?): {}", tmp_, e.getDetailMsg()));

@@ -9,6 +9,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/log.h"
+#include "common/staged_files.h"
 #include "eval/detector.h"
 #include "eval/plot.h"
 #include "eval/report.h"
@@ -67,21 +68,21 @@ MetricsTable report_evaluation(const std::vector<EvalRecord>& records, const Dec
                                const EvalOutputs& o) {
   auto table = compute_metrics(records, rule, o.categories);
   if (o.out_dir.empty()) return table;
-  std::filesystem::create_directories(o.out_dir);
-  const std::string stem = o.out_dir + "/" + o.name;
-  write_metrics_reports(table, stem);
+  // The split's files appear together or not at all (common/staged_files.h).
+  StagedFiles staged(o.out_dir);
+  write_metrics_reports(table, staged.path(o.name));  // NAME.md, NAME.csv, NAME.json
   // Per agent (the co-training question), over the overall table's categories: a category an
   // agent has no pairs of is listed with zero counts and n/a scores.
   std::vector<std::string> categories;
   for (const auto& c : table.per_task) categories.push_back(c.category);
   for (const char* agent : {"human", "robot"}) {
     const auto subset = filter_records(records, "", agent);
-    if (!subset.empty()) write_metrics_reports(compute_metrics(subset, rule, categories), stem + "_" + agent);
+    if (!subset.empty()) write_metrics_reports(compute_metrics(subset, rule, categories), staged.path(o.name + "_" + agent));
   }
-  write_text_atomically(o.out_dir + "/predictions_" + o.name + ".csv", predictions_csv(records, rule));
+  write_text_atomically(staged.path("predictions_" + o.name + ".csv"), predictions_csv(records, rule));
   const auto curve = precision_recall_curve(records);
-  write_text_atomically(o.out_dir + "/pr_" + o.name + ".json", pr_curve_json(curve).dump(2) + "\n");
-  if (!curve.empty()) plot_pr_curve({{o.name, curve}}, o.out_dir + "/pr_" + o.name + ".png");
+  write_text_atomically(staged.path("pr_" + o.name + ".json"), pr_curve_json(curve).dump(2) + "\n");
+  if (!curve.empty()) plot_pr_curve({{o.name, curve}}, staged.path("pr_" + o.name + ".png"));
   if (!o.answers.empty()) {
     MOTIF_CHECK(o.answers.size() == records.size(), "{} answers for {} records", o.answers.size(), records.size());
     std::string answers, gt, questions;
@@ -90,12 +91,13 @@ MetricsTable report_evaluation(const std::vector<EvalRecord>& records, const Dec
       gt += vqa_gt_line(o.answers[i], records[i].label) + "\n";
       questions += vqa_question_line(o.answers[i]) + "\n";
     }
-    write_text_atomically(o.out_dir + "/answers_" + o.name + ".jsonl", answers);
+    write_text_atomically(staged.path("answers_" + o.name + ".jsonl"), answers);
     if (o.write_questions) {
-      write_text_atomically(o.out_dir + "/gt_" + o.name + ".jsonl", gt);
-      write_text_atomically(o.out_dir + "/questions_" + o.name + ".jsonl", questions);
+      write_text_atomically(staged.path("gt_" + o.name + ".jsonl"), gt);
+      write_text_atomically(staged.path("questions_" + o.name + ".jsonl"), questions);
     }
   }
+  staged.commit();
   log_info("eval {}: reports in {} ({}.{{md,csv,json}}, per agent {}_{{human,robot}}.*, predictions_{}.csv, "
            "pr_{}.json/.png{})", o.name, o.out_dir, o.name, o.name, o.name, o.name,
            o.answers.empty() ? "" : fmt::format(", answers_{}.jsonl", o.name));

@@ -5,6 +5,8 @@
 # corpus, and prints one line per target: executions, coverage, corpus size, findings. A finding
 # (crash, leak, sanitizer report) leaves its input in build-fuzz/findings/<target>/ and makes the
 # script exit 1; add the input to tests/fuzz/corpus/<target>/ once fixed, as a regression case.
+# SECONDS=0 replays the seed and regression corpora once under the sanitizers, without fuzzing
+# (deterministic: what the test command runs).
 # Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,8 +31,22 @@ cmake -S tests/fuzz -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 cmake --build build-fuzz -j "$(nproc)" >/dev/null
 
 TARGETS=("$@")
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(safetensors_header yaml_reader manifest llava_files adapter_config shard_metadata)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(safetensors_header shard_index yaml_reader manifest llava_files adapter_config shard_metadata)
 failed=0
+if [ "$SECONDS_PER_TARGET" = 0 ]; then
+  printf '%-20s %8s  %s\n' target inputs result
+  for t in "${TARGETS[@]}"; do
+    log=build-fuzz/$t.replay.log
+    if ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$PWD/scripts/sanitize.supp \
+       UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 build-fuzz/fuzz_"$t" tests/fuzz/corpus/"$t"/* >"$log" 2>&1; then
+      result=clean
+    else
+      result="FAILED, see $log"; failed=1
+    fi
+    printf '%-20s %8s  %s\n' "$t" "$(ls tests/fuzz/corpus/"$t" | wc -l)" "$result"
+  done
+  exit $failed
+fi
 printf '%-20s %10s %8s %8s %8s  %s\n' target execs exec/s cov corpus findings
 for t in "${TARGETS[@]}"; do
   work=build-fuzz/corpus/$t findings=build-fuzz/findings/$t
@@ -38,7 +54,8 @@ for t in "${TARGETS[@]}"; do
   cp tests/fuzz/corpus/"$t"/* "$work"/
   log=build-fuzz/$t.log
   set +e
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$PWD/scripts/sanitize.supp \
+    UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     build-fuzz/fuzz_"$t" -max_total_time="$SECONDS_PER_TARGET" -rss_limit_mb=4096 -timeout=20 -max_len=65536 \
     -artifact_prefix="$findings/" -print_final_stats=1 "$work" >"$log" 2>&1
   rc=$?

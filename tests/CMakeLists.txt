@@ -14,7 +14,7 @@ add_dependencies(motif_test_support motif)
 motif_test_code(motif_test_support)
 
 # One binary per room; tests/<room>/ holds the tests of <room>/ (tests/cli/ the subcommands).
-set(MOTIF_COMMON_TEST_SRCS common/hashing_test.cpp common/install_paths_test.cpp common/output_policy_test.cpp)
+set(MOTIF_COMMON_TEST_SRCS common/hashing_test.cpp common/install_paths_test.cpp common/output_policy_test.cpp common/staged_files_test.cpp)
 motif_torch_free(${MOTIF_COMMON_TEST_SRCS})
 motif_test(common_tests SRCS ${MOTIF_COMMON_TEST_SRCS} DEPS motif_common)
 
@@ -79,7 +79,7 @@ motif_test(cli_tests
 # tests/fuzz: the fuzz targets over their seed and regression corpora (scripts/fuzz.sh fuzzes them).
 set(MOTIF_FUZZ_SEED_SRCS fuzz/seed_corpus_test.cpp fuzz/fuzz_support.cpp fuzz/targets/safetensors_header.cpp
     fuzz/targets/yaml_reader.cpp fuzz/targets/manifest.cpp fuzz/targets/llava_files.cpp
-    fuzz/targets/adapter_config.cpp fuzz/targets/shard_metadata.cpp)
+    fuzz/targets/adapter_config.cpp fuzz/targets/shard_metadata.cpp fuzz/targets/shard_index.cpp)
 motif_torch_free(${MOTIF_FUZZ_SEED_SRCS})
 motif_test(fuzz_seed_tests SRCS ${MOTIF_FUZZ_SEED_SRCS} DEPS motif_data motif_lora motif_weights)
 target_compile_definitions(fuzz_seed_tests PRIVATE MOTIF_FUZZ_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus")

@@ -8,6 +8,8 @@
 #include <vector>
 
 #include "common/error.h"
+#include "common/folder_lock.h"
+#include "common/output_policy.h"
 #include "common/log.h"
 #include "data/build_shards.h"
 #include "data/shard_features.h"
@@ -44,6 +46,10 @@ CacheFeaturesResult cache_features(model::Llava& model, const std::string& dir, 
   result.vision_hash = info.vision_hash;
   result.dtype = dtype;
   const auto paths = data::list_shards(dir);
+  // One writer per shard folder: a second cache-features is refused (common/folder_lock.h); the lock
+  // file is listed in the folder's marker, so build-shards still replaces the folder as its own.
+  FolderLock lock(dir, "motif cache-features");
+  if (output_marker_kind(dir) == OutputKind::kShards) add_to_output_marker(dir, kFolderLockFile);
   // Which shards need work, and how many images that is (for the ETA).
   std::vector<std::string> todo;
   int64_t total = 0;

@@ -6,11 +6,11 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "weights/safetensors.h"
+#include "weights/shard_index.h"
 
 namespace motif::weights {
 namespace fs = std::filesystem;
@@ -101,32 +101,15 @@ bool is_pickle_name(const fs::path& p) {
   return ext == ".bin" || ext == ".pt" || ext == ".pth";
 }
 
-// Shards listed in an HF index file ({"weight_map": {tensor: shard file}}).
+// Shards listed in an HF index file (weights/shard_index.h), each of which must exist.
 std::vector<std::string> shards_from_index(const fs::path& index) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(read_text_file(index.string()));
-  } catch (const nlohmann::json::exception& e) {
-    throw WeightError(fmt::format("{}: not valid JSON: {}", index.string(), e.what()));
-  }
-  if (!j.contains("weight_map") || !j.at("weight_map").is_object()) {
-    throw WeightError(fmt::format("{}: missing \"weight_map\" object", index.string()));
-  }
   std::vector<std::string> shards;
-  for (const auto& [name, file] : j.at("weight_map").items()) {
-    // Shards lie beside their index: a bare file name, so an index cannot open anything else.
-    const std::string shard = file.is_string() ? file.get<std::string>() : std::string();
-    if (shard.empty() || shard == "." || shard == ".." || shard.find('/') != std::string::npos) {
-      throw WeightError(fmt::format("{}: weight_map[\"{}\"]: expected the file name of a shard beside the index, "
-                                    "got {}", index.string(), name, file.is_string() ? "\"" + shard + "\"" : file.type_name()));
+  for (const auto& file : parse_shard_index(read_text_file(index.string()), index.string()).shard_files) {
+    const auto path = (index.parent_path() / file).string();
+    if (!fs::exists(path)) {
+      throw WeightError(fmt::format("{}: lists shard {} which does not exist", index.string(), path));
     }
-    const auto path = (index.parent_path() / shard).string();
-    if (std::find(shards.begin(), shards.end(), path) == shards.end()) shards.push_back(path);
-  }
-  for (const auto& s : shards) {
-    if (!fs::exists(s)) {
-      throw WeightError(fmt::format("{}: lists shard {} which does not exist", index.string(), s));
-    }
+    shards.push_back(path);
   }
   return shards;
 }

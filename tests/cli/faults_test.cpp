@@ -144,6 +144,32 @@ TEST_F(Faults, EvalReportOnAFullDisk) {
                                     dir + "/report", 0);
 }
 
+// A split's report files are one set: a full disk after the small tables were written (4 blocks:
+// the first file past 2 KB fails) leaves every file of the previous report as it was, not new
+// tables beside old predictions. The two reports differ (another threshold), so a mix would show.
+TEST_F(Faults, EvalReportSetIsReplacedWholeOrNotAtAll) {
+  const auto eval = [&](const char* threshold) {
+    return fmt::format("{} eval --run {}/run --shards {}/shards --split train --threshold {} --out {}/report-set", m, dir,
+                       dir, threshold, dir);
+  };
+  std::string log;
+  ASSERT_EQ(test::run_command(eval("0.99"), &log), 0) << log;
+  const auto before = test::snapshot(dir + "/report-set");
+  ASSERT_GE(before.size(), 8u);
+  bool some_file_is_small = false, some_file_is_large = false;
+  for (const auto& [name, bytes] : before) {
+    some_file_is_small |= bytes.size() < 4 * 512;
+    some_file_is_large |= bytes.size() > 4 * 512;
+  }
+  ASSERT_TRUE(some_file_is_small && some_file_is_large) << "the limit must fall inside the report";
+  const int code = test::run_command(fmt::format("ulimit -f 4; trap '' XFSZ; {}", eval("0.01")), &log);
+  EXPECT_EQ(code, 1) << log;
+  EXPECT_TRUE(test::snapshot(dir + "/report-set") == before) << "a failed report replaced part of the previous one";
+  EXPECT_TRUE(test::write_leftovers(dir + "/report-set").empty());
+  ASSERT_EQ(test::run_command(eval("0.01"), &log), 0) << log;
+  EXPECT_FALSE(test::snapshot(dir + "/report-set") == before) << "the reports must differ for the test to mean anything";
+}
+
 // A full disk during training: a clean error, and once there is room the same command starts the
 // run (the disk filled before its config.yaml was written) or --resume continues it (later).
 TEST_F(Faults, TrainOnAFullDiskResumesOnceThereIsRoom) {
@@ -165,7 +191,7 @@ TEST_F(Faults, TrainOnAFullDiskResumesOnceThereIsRoom) {
   }
 }
 
-// Concurrent writers (docs/outputs.md): two synth, two convert into one folder end with one
+// Concurrent writers (docs/outputs.md): two synth, convert or build-shards into one folder end with one
 // writer's complete output; two train into one run folder: one runs, the other is refused, and the
 // folder is the winner's run alone.
 TEST_F(Faults, ConcurrentWritersLeaveOneCompleteVersion) {
@@ -173,6 +199,33 @@ TEST_F(Faults, ConcurrentWritersLeaveOneCompleteVersion) {
                               "--seed 1", "--seed 2", dir + "/synth-c");
   expect_one_complete_version(fmt::format("{} convert --in {} --out {}/ckpt-c", m, test::fixture("hf-tiny"), dir),
                               "--dtype f32", "--dtype bf16", dir + "/ckpt-c");
+  expect_one_complete_version(fmt::format("{1} build-shards --manifest {0}/synth/manifest.json --root {0}/synth "
+                                          "--out {0}/shards-c --image-size 28", dir, m),
+                              "--negatives 1", "--negatives 2", dir + "/shards-c");
+}
+
+// Two cache-features on one shard folder: one writes, the other is refused while it runs (or runs
+// after it); every shard then holds one writer's features, never a mix of the two dtypes.
+TEST_F(Faults, ConcurrentCacheFeaturesWriteOneVersion) {
+  const auto shards = dir + "/shards-cc";
+  fs::copy(dir + "/shards", shards, fs::copy_options::recursive);
+  const auto cache = [&](const char* dtype) {
+    return fmt::format("{} cache-features --shards {} --run {}/run --force --dtype {}", m, shards, dir, dtype);
+  };
+  std::map<std::string, std::string> versions[2];
+  std::string log;
+  for (int k = 0; k < 2; ++k) {
+    ASSERT_EQ(test::run_command(cache(k == 0 ? "f32" : "bf16"), &log), 0) << log;
+    versions[k] = test::snapshot(shards);
+  }
+  ASSERT_NE(versions[0], versions[1]);
+  const auto [codes, logs] = concurrently(cache("f32"), cache("bf16"));
+  EXPECT_TRUE(codes.first == 0 || codes.second == 0) << logs;
+  if (codes.first != 0 || codes.second != 0) EXPECT_THAT(logs, HasSubstr("in use by another process"));
+  const auto final_version = test::snapshot(shards);
+  EXPECT_TRUE(final_version == versions[0] || final_version == versions[1]) << "the shards mix two writers' features\n"
+                                                                             << logs;
+  EXPECT_TRUE(test::write_leftovers(shards).empty());
 }
 
 TEST_F(Faults, ConcurrentTrainsIntoOneRunFolderRunOneAndRefuseTheOther) {

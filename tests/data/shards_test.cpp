@@ -272,7 +272,7 @@ TEST(Shards, MissingDatasetIsNamed) {
   const std::string path = dir + "/broken.h5";
   {
     H5::H5File f(path, H5F_ACC_TRUNC);
-    h5::write_attr(f, "schema_version", int64_t{1});
+    h5::write_attr(f, "schema_version", int64_t{kShardSchemaVersion});
     for (const char* a : {"representation", "text_similarity", "created_by"}) h5::write_attr(f, a, std::string("x"));
     for (const char* a : {"image_size", "negatives", "num_images", "num_pairs"}) h5::write_attr(f, a, int64_t{1});
   }
@@ -291,6 +291,95 @@ TEST(Shards, MissingDatasetIsNamed) {
     FAIL() << "expected a DataError";
   } catch (const DataError& e) {
     EXPECT_THAT(e.what(), HasSubstr("schema_version 99"));
+  }
+}
+
+// Variable-length strings live in HDF5's global heap, which HDF5 1.10 decodes without bounds
+// checks (a damaged heap overflowed a buffer under the fuzzer): the reader refuses them by type,
+// before reading a byte of them, in datasets and in attributes alike.
+void replace_with_variable_length_strings(const std::string& path, const std::string& group,
+                                          const std::string& name, hsize_t n) {
+  H5::H5File f(path, H5F_ACC_RDWR);
+  H5::StrType vlen(H5::PredType::C_S1, H5T_VARIABLE);
+  if (name.empty()) {  // the root attribute "representation"
+    f.removeAttr("representation");
+    H5::Attribute a = f.createAttribute("representation", vlen, H5::DataSpace(H5S_SCALAR));
+    const char* value = "traj";
+    a.write(vlen, &value);
+    return;
+  }
+  H5::Group g = f.openGroup(group);
+  g.unlink(name);
+  H5::DataSet ds = g.createDataSet(name, vlen, H5::DataSpace(1, &n));
+  std::vector<const char*> values(n, "x");
+  ds.write(values.data(), vlen);
+}
+
+TEST(Shards, VariableLengthStringsAreRefusedBeforeAnyIsRead) {
+  const std::string dir = make_shards(1, 2);
+  const std::string shard = dir + "/shard-00.h5";
+  {
+    H5::H5File f(shard, H5F_ACC_RDONLY);
+    EXPECT_FALSE(f.openDataSet("/pairs/motion").getStrType().isVariableStr());
+    EXPECT_FALSE(f.openAttribute("representation").getStrType().isVariableStr());
+  }
+  struct Case {
+    std::string group, name, named;
+  };
+  for (const Case& c : {Case{"/pairs", "motion", "dataset /pairs/motion"},
+                        Case{"/image_meta", "demo_id", "dataset /image_meta/demo_id"},
+                        Case{"/", "", "root attribute 'representation'"}}) {
+    SCOPED_TRACE(c.named);
+    const std::string copy = test::temp_dir("vlen") + "/shard-00.h5";
+    fs::copy_file(shard, copy);
+    replace_with_variable_length_strings(copy, c.group, c.name, c.group == "/pairs" ? 2 * kPairsPerImage : 2);
+    try {
+      ShardReader r(copy);
+      FAIL() << "expected a DataError";
+    } catch (const DataError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(copy));
+      EXPECT_THAT(e.what(), HasSubstr(c.named));
+      EXPECT_THAT(e.what(), HasSubstr("variable-length strings"));
+      EXPECT_THAT(e.what(), HasSubstr("rebuild the shards"));
+    }
+  }
+}
+
+TEST(Shards, StringsRoundTripAtTheirFullLengthAndRefuseNulBytes) {
+  const std::string dir = test::temp_dir("strings");
+  ShardHeader h;
+  h.representation = "traj";
+  h.image_size = kSize;
+  h.negatives = 1;
+  h.created_by = "";  // an empty attribute is one NUL-padded byte
+  PairInfo a;
+  a.motion = std::string(kMaxStoredStringBytes, 'm');
+  a.task = "brush the hair — ünïcode";
+  a.split = "train";
+  a.label = 1;
+  PairInfo b = a;
+  b.motion = "";
+  b.label = 0;
+  {
+    ShardWriter w(dir + "/s.h5", h);
+    w.add_group(image_for(1), "d1", "train", {a, b});
+    w.finish();
+  }
+  ShardReader r(dir + "/s.h5");
+  EXPECT_EQ(r.header().created_by, "");
+  const auto pairs = r.read_pairs(0, 2);
+  EXPECT_EQ(pairs[0].motion, a.motion);
+  EXPECT_EQ(pairs[0].task, a.task);
+  EXPECT_EQ(pairs[1].motion, "");
+  PairInfo nul = a;
+  nul.motion = std::string("move up\0down", 12);
+  ShardWriter w(dir + "/nul.h5", h);
+  try {
+    w.add_group(image_for(2), "d2", "train", {nul});
+    w.finish();
+    FAIL() << "expected a DataError";
+  } catch (const DataError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("NUL byte"));
   }
 }
 

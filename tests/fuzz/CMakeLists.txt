@@ -25,7 +25,7 @@ set(MOTIF_SANITIZERS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=u
 add_library(motif_fuzz_parsers STATIC
   ${MOTIF_ROOT}/common/error.cpp ${MOTIF_ROOT}/common/log.cpp ${MOTIF_ROOT}/common/atomic_file.cpp
   ${MOTIF_ROOT}/common/yaml_reader.cpp ${MOTIF_ROOT}/common/install_paths.cpp ${MOTIF_ROOT}/common/fault_points.cpp ${MOTIF_ROOT}/common/output_policy.cpp
-  ${MOTIF_ROOT}/weights/safetensors_header.cpp
+  ${MOTIF_ROOT}/weights/safetensors_header.cpp ${MOTIF_ROOT}/weights/shard_index.cpp
   ${MOTIF_ROOT}/data/manifest.cpp ${MOTIF_ROOT}/data/motif1k_manifest.cpp ${MOTIF_ROOT}/data/llava_files.cpp
   ${MOTIF_ROOT}/data/shard_reader.cpp ${MOTIF_ROOT}/data/shard_format.cpp ${MOTIF_ROOT}/common/exit_guard.cpp
   ${MOTIF_ROOT}/processor/prompt.cpp ${MOTIF_ROOT}/processor/tokenizer.cpp
@@ -37,7 +37,7 @@ target_compile_options(motif_fuzz_parsers PUBLIC -fsanitize=fuzzer-no-link,addre
 target_link_libraries(motif_fuzz_parsers PUBLIC fmt::fmt yaml-cpp nlohmann_json::nlohmann_json ${HDF5_LIBRARIES}
                       ${HDF5_CXX_LIBRARIES} opencv_core ${CMAKE_DL_LIBS})
 
-foreach(target safetensors_header yaml_reader manifest llava_files adapter_config shard_metadata)
+foreach(target safetensors_header shard_index yaml_reader manifest llava_files adapter_config shard_metadata)
   add_executable(fuzz_${target} ${MOTIF_ROOT}/tests/fuzz/targets/${target}.cpp)
   target_compile_definitions(fuzz_${target} PRIVATE MOTIF_LIBFUZZER)
   target_compile_options(fuzz_${target} PRIVATE ${MOTIF_SANITIZERS})

@@ -16,7 +16,7 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(FuzzSeeds, EveryTargetAcceptsOrRefusesEachOfItsInputsCleanly) {
-  ASSERT_GE(targets().size(), 6u);
+  ASSERT_GE(targets().size(), 7u);
   for (const auto& [name, target] : targets()) {
     const fs::path corpus = fs::path(MOTIF_FUZZ_CORPUS_DIR) / name;
     ASSERT_TRUE(fs::is_directory(corpus)) << "no seed corpus for " << name << " in " << corpus;

@@ -352,30 +352,30 @@ TEST_F(FeatureCacheTest, MissingOrPartialCacheFollowsThePolicy) {
               HasSubstr("data.use_feature_cache: expected auto, off or require, got \"on\""));
 }
 
-TEST_F(FeatureCacheTest, SchemaVersionOneStillLoadsAndNewerIsRejected) {
-  const auto dir = copy_shards("featcache_v1");
+TEST_F(FeatureCacheTest, OlderAndNewerSchemaVersionsAreRefusedWithWhatToDo) {
+  const auto dir = copy_shards("featcache_versions");
   const auto shards = data::list_shards(dir);
-  for (const auto& p : shards) set_schema_version(p, 1);
   {
     data::ShardReader r(shards.front());
-    EXPECT_EQ(r.header().schema_version, 1);
+    EXPECT_EQ(r.header().schema_version, data::kShardSchemaVersion);
     EXPECT_FALSE(r.features().present);
-    EXPECT_GT(r.num_images(), 0);
-    EXPECT_EQ(r.read_image(0).rows, 28);
   }
+  // cache-features keeps the version: a shard with features is the same schema.
   auto s = tiny_session(dir);
-  bool used = true;
-  EXPECT_EQ(first_examples(dir, policy_of(s, data::FeatureCacheUse::kAuto), 4, &used).size(), 4u);
-  EXPECT_FALSE(used);
-  // cache-features upgrades a v1 shard to v2 with features.
   cache_features(s.model, dir, cache_options("f32"));
   {
     data::ShardReader r(shards.front());
-    EXPECT_EQ(r.header().schema_version, 2);
+    EXPECT_EQ(r.header().schema_version, data::kShardSchemaVersion);
     EXPECT_TRUE(r.features().present);
   }
+  set_schema_version(shards.front(), data::kOldestReadableShardSchemaVersion - 1);
+  auto msg = error_of([&] { data::ShardReader r(shards.front()); });
+  EXPECT_THAT(msg, HasSubstr(shards.front()));
+  EXPECT_THAT(msg, HasSubstr(fmt::format("schema_version {} but this build reads {} to {}; rebuild",
+                                         data::kOldestReadableShardSchemaVersion - 1,
+                                         data::kOldestReadableShardSchemaVersion, data::kShardSchemaVersion)));
   set_schema_version(shards.front(), data::kShardSchemaVersion + 1);
-  const auto msg = error_of([&] { data::ShardReader r(shards.front()); });
+  msg = error_of([&] { data::ShardReader r(shards.front()); });
   EXPECT_THAT(msg, HasSubstr(shards.front()));
   EXPECT_THAT(msg, HasSubstr(fmt::format("schema_version {} is newer than this build reads",
                                          data::kShardSchemaVersion + 1)));
