@@ -16,6 +16,14 @@ option(MOTIF_UNITY_BUILD "Compile each library's torch-including sources as unit
 set(MOTIF_UNITY_BATCH_SIZE 8 CACHE STRING "Sources per unity batch (MOTIF_UNITY_BUILD)")
 option(MOTIF_TEST_O0 "Compile the tests' own code at -O0 (the libraries they test keep -O2)" ON)
 option(MOTIF_WERROR "Treat warnings in our code as errors" OFF)
+# MOTIF_SANITIZE=address,undefined (scripts/sanitize.sh): every target of ours is built with those
+# sanitizers, the binary without tcmalloc (ASan brings its own allocator); the SentencePiece shim
+# stays uninstrumented (processor/CMakeLists.txt).
+set(MOTIF_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list for our code (empty: none)")
+if(MOTIF_SANITIZE)
+  add_compile_options(-fsanitize=${MOTIF_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${MOTIF_SANITIZE})
+endif()
 
 find_program(CCACHE ccache)
 if(CCACHE)

@@ -7,6 +7,9 @@ add_library(motif_spm_shim MODULE spm_shim.cpp)
 target_include_directories(motif_spm_shim PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(motif_spm_shim PRIVATE PkgConfig::SPM motif_warnings)
 set_target_properties(motif_spm_shim PROPERTIES PREFIX "lib" CXX_VISIBILITY_PRESET hidden)
+# In a sanitizer build the shim is instrumented too, so libasan comes first among its own libraries:
+# RTLD_DEEPBIND then binds libsentencepiece's malloc, new and delete to ASan's, like everyone else's.
+# (ASan's dlopen refuses RTLD_DEEPBIND, so processor/tokenizer.cpp calls libc's; see there.)
 install(TARGETS motif_spm_shim LIBRARY DESTINATION ${MOTIF_INSTALL_LIBDIR})
 
 # The shim's build path, baked in through a generated header (a compile definition would change

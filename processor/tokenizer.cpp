@@ -59,11 +59,29 @@ void resolve(void* lib, const char* name, const std::string& path, Fn* out) {
   *out = reinterpret_cast<Fn>(sym);
 }
 
+#if defined(__SANITIZE_ADDRESS__)
+// ASan's dlopen interceptor refuses RTLD_DEEPBIND, which would let a library bind malloc to libc's
+// beside ASan's. The shim of a sanitizer build lists libasan first (processor/CMakeLists.txt), so
+// its deep binding finds ASan's allocator anyway: an ASan build calls libc's own dlopen.
+using DlopenFn = void* (*)(const char*, int);
+DlopenFn deepbind_dlopen() {
+  void* libc = ::dlopen("libc.so.6", RTLD_NOW | RTLD_NOLOAD);
+  void* fn = libc != nullptr ? ::dlsym(libc, "dlopen") : nullptr;
+  if (fn == nullptr) {
+    throw Error("sanitizer build: cannot find libc's dlopen to open the SentencePiece shim");
+  }
+  return reinterpret_cast<DlopenFn>(fn);
+}
+#else
+constexpr auto deepbind_dlopen = [] { return &::dlopen; };
+#endif
+
 ShimFunctions open_shim() {
+  const auto open_library = deepbind_dlopen();
   std::string tried;
   for (const auto& path : shim_candidates()) {
     // RTLD_DEEPBIND: the shim and libsentencepiece bind to their own protobuf, not libtorch's.
-    void* lib = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND);
+    void* lib = open_library(path.c_str(), RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND);
     if (lib == nullptr) {
       const char* why = ::dlerror();
       tried += fmt::format("\n  {}: {}", path, why != nullptr ? why : "unknown dlopen error");
