@@ -27,6 +27,7 @@ void register_all(CLI::App& app) {
   add(app, register_rank);
   add(app, register_forward);
   add(app, register_convert);
+  add(app, register_init);
   add(app, register_tokenize);
   add(app, register_preprocess);
   add(app, register_synth);

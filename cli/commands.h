@@ -28,6 +28,7 @@ Action register_score(CLI::App& app);
 Action register_rank(CLI::App& app);
 Action register_forward(CLI::App& app);
 Action register_convert(CLI::App& app);
+Action register_init(CLI::App& app);
 Action register_tokenize(CLI::App& app);
 Action register_preprocess(CLI::App& app);
 Action register_synth(CLI::App& app);

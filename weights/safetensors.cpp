@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -114,25 +115,23 @@ at::Tensor SafetensorsFile::tensor(const std::string& name) const {
   return torch::from_blob(data, i.shape, [keep_alive](void*) {}, options);
 }
 
-void write_safetensors(const std::string& path,
-                       const std::vector<std::pair<std::string, at::Tensor>>& tensors,
-                       std::map<std::string, std::string> metadata) {
-  struct Entry {
-    std::string name;
-    at::Tensor t;
-    size_t align;
-  };
-  std::vector<Entry> entries;
+void write_safetensors_streaming(const std::string& path, std::vector<TensorSpec> specs,
+                                 const std::function<at::Tensor(const TensorSpec&)>& produce,
+                                 std::map<std::string, std::string> metadata) {
   std::set<std::string> names;
-  for (const auto& [name, t] : tensors) {
-    if (!names.insert(name).second) {
-      throw WeightError(fmt::format("{}: tensor \"{}\" given twice", path, name));
+  for (const auto& spec : specs) {
+    if (!names.insert(spec.name).second) {
+      throw WeightError(fmt::format("{}: tensor \"{}\" given twice", path, spec.name));
     }
-    auto c = t.detach().to(at::kCPU).contiguous();
-    entries.push_back({name, c, static_cast<size_t>(c.element_size())});
   }
-  std::sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) {
-    if (a.align != b.align) return a.align > b.align;
+  const auto bytes_of = [](const TensorSpec& spec) {
+    uint64_t n = c10::elementSize(spec.dtype);
+    for (const int64_t d : spec.shape) n *= static_cast<uint64_t>(d);
+    return n;
+  };
+  std::sort(specs.begin(), specs.end(), [](const TensorSpec& a, const TensorSpec& b) {
+    const size_t aa = c10::elementSize(a.dtype), ab = c10::elementSize(b.dtype);
+    if (aa != ab) return aa > ab;
     return a.name < b.name;
   });
   metadata.emplace("format", "pt");
@@ -141,14 +140,13 @@ void write_safetensors(const std::string& path,
   for (const auto& [k, v] : metadata) meta[k] = v;
   header["__metadata__"] = meta;
   uint64_t offset = 0;
-  for (const auto& e : entries) {
-    const uint64_t bytes = static_cast<uint64_t>(e.t.numel()) * e.t.element_size();
+  for (const auto& spec : specs) {
     nlohmann::ordered_json entry;
-    entry["dtype"] = dtype_name(e.t.scalar_type());
-    entry["shape"] = e.t.sizes().vec();
-    entry["data_offsets"] = {offset, offset + bytes};
-    header[e.name] = entry;
-    offset += bytes;
+    entry["dtype"] = dtype_name(spec.dtype);
+    entry["shape"] = spec.shape;
+    entry["data_offsets"] = {offset, offset + bytes_of(spec)};
+    header[spec.name] = entry;
+    offset += bytes_of(spec);
   }
   std::string text = header.dump();
   while (text.size() % 8 != 0) text.push_back(' ');
@@ -156,17 +154,36 @@ void write_safetensors(const std::string& path,
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw WeightError(fmt::format("{}: cannot open for writing", tmp));
     uint8_t len[8];
-    uint64_t n = text.size();
+    const uint64_t n = text.size();
     for (int i = 0; i < 8; ++i) len[i] = static_cast<uint8_t>((n >> (8 * i)) & 0xff);
     out.write(reinterpret_cast<const char*>(len), 8);
     out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    for (const auto& e : entries) {
-      out.write(static_cast<const char*>(e.t.data_ptr()),
-                static_cast<std::streamsize>(e.t.numel() * e.t.element_size()));
+    for (const auto& spec : specs) {
+      const at::Tensor t = produce(spec).detach().to(at::kCPU).contiguous();
+      if (t.scalar_type() != spec.dtype || t.sizes().vec() != spec.shape) {
+        throw WeightError(fmt::format("{}: tensor \"{}\": produced {} {}, expected {} {}", path, spec.name,
+                                      dtype_name(t.scalar_type()), t.sizes().vec(), dtype_name(spec.dtype),
+                                      spec.shape));
+      }
+      out.write(static_cast<const char*>(t.data_ptr()), static_cast<std::streamsize>(bytes_of(spec)));
+      if (!out) throw WeightError(fmt::format("{}: write failed at tensor \"{}\" (disk full?)", tmp, spec.name));
     }
     out.flush();
     if (!out) throw WeightError(fmt::format("{}: write failed (disk full?)", tmp));
   });
+}
+
+void write_safetensors(const std::string& path,
+                       const std::vector<std::pair<std::string, at::Tensor>>& tensors,
+                       std::map<std::string, std::string> metadata) {
+  std::vector<TensorSpec> specs;
+  std::map<std::string, at::Tensor> by_name;
+  for (const auto& [name, t] : tensors) {
+    specs.push_back({name, t.scalar_type(), t.sizes().vec()});
+    by_name.emplace(name, t);
+  }
+  write_safetensors_streaming(path, std::move(specs), [&](const TensorSpec& spec) { return by_name.at(spec.name); },
+                              std::move(metadata));
 }
 
 }  // namespace motif::weights

@@ -8,6 +8,7 @@
 #include <ATen/core/Tensor.h>
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -50,9 +51,23 @@ class SafetensorsFile {
 std::string dtype_name(c10::ScalarType type);
 c10::ScalarType dtype_to_scalar(const std::string& dtype, const std::string& where);
 
-// Writes tensors (made contiguous, CPU) in the reference writer's order: descending alignment,
-// then name; header padded with spaces to a multiple of 8; __metadata__ always has format=pt.
-// Written to a temporary name and renamed, so `path` is either old or complete.
+// What a streamed file will hold: the header is written from these before any data.
+struct TensorSpec {
+  std::string name;
+  c10::ScalarType dtype;
+  std::vector<int64_t> shape;
+};
+
+// Writes the tensors of `specs` in the reference writer's order (descending alignment, then name),
+// asking produce(spec) for each in turn and dropping it once written, so memory holds one tensor
+// at a time (motif init writes 7B models this way). Header padded with spaces to a multiple of 8;
+// __metadata__ always has format=pt. Written to a temporary name and renamed, so `path` is either
+// old or complete. A produced tensor of another dtype or shape than its spec is a WeightError.
+void write_safetensors_streaming(const std::string& path, std::vector<TensorSpec> specs,
+                                 const std::function<at::Tensor(const TensorSpec&)>& produce,
+                                 std::map<std::string, std::string> metadata = {});
+
+// The same for tensors in memory (made contiguous, CPU).
 void write_safetensors(const std::string& path,
                        const std::vector<std::pair<std::string, at::Tensor>>& tensors,
                        std::map<std::string, std::string> metadata = {});

@@ -157,6 +157,12 @@ std::vector<Case> corpus() {
        "convert --in {d}/ck --out {d}/ck --dtype f32 --force", "an input of this command", ""},
       {"ConvertBadYamlConfig", [](const Files& f) { f.put("c.yaml", "model: [unclosed"); },
        "convert --in {fx}/hf-tiny --config {d}/c.yaml --out {d}/out --dtype f32", "{d}/c.yaml", "out"},
+      // --- init
+      {"InitBadShardSize", {}, "init --config tiny --out {d}/out --shard-size 5XB", "--shard-size '5XB'", "out"},
+      {"InitBadDtype", {}, "init --config tiny --out {d}/out --dtype int8", "int8", "out"},
+      {"InitUnknownConfig", {}, "init --config {d}/none.yaml --out {d}/out", "{d}/none.yaml", "out"},
+      {"InitIntoAUsersFolder", [](const Files& f) { f.put("mine/notes.txt", "mine"); },
+       "init --config tiny --out {d}/mine", "{d}/mine", ""},
       {"MergeMissingAdapter", {}, "merge --model {fx}/hf-tiny --adapter {d}/none --out {d}/out", "{d}/none", "out"},
       {"MergeAdapterConfigNotJson", [](const Files& f) { f.put("ad/adapter_config.json", "{oops"); },
        "merge --model {fx}/hf-tiny --adapter {d}/ad --out {d}/out", "{d}/ad/adapter_config.json", "out"},

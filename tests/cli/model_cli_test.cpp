@@ -59,6 +59,33 @@ TEST(Cli, ConvertThenForwardMatchesGolden) {
   EXPECT_EQ(f->info("language_model.lm_head.weight").dtype, "BF16");
 }
 
+// motif init at the command line: a sharded llava-hf release that inspect, convert and forward load;
+// the same seed gives the same tensors whatever the shard size.
+TEST(Cli, InitWritesAShardedReleaseThatEveryCommandLoads) {
+  const auto dir = test::temp_dir("cli-init");
+  std::string log;
+  const auto m = test::motif_binary();
+  ASSERT_EQ(test::run_command(fmt::format("{} init --config tiny --out {}/init --seed 5 --shard-size 64KB", m, dir), &log), 0)
+      << log;
+  EXPECT_THAT(log, HasSubstr("shards, "));
+  EXPECT_THAT(log, HasSubstr("ETA"));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/init/model.safetensors.index.json"));
+  ASSERT_EQ(test::run_command(fmt::format("{} inspect {}/init", m, dir), &log), 0) << log;
+  EXPECT_THAT(log, HasSubstr("206784"));
+  ASSERT_EQ(test::run_command(fmt::format("{} convert --in {}/init --out {}/converted --dtype bf16", m, dir, dir), &log), 0)
+      << log;
+  // Replaced as its own kind, now in one shard: the converted model is the same.
+  ASSERT_EQ(test::run_command(fmt::format("{} init --config tiny --out {}/init --seed 5 --dtype bf16", m, dir), &log), 0)
+      << log;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/init/model.safetensors.index.json"));
+  ASSERT_EQ(test::run_command(fmt::format("{} convert --in {}/init --out {}/converted-1 --dtype bf16", m, dir, dir), &log), 0)
+      << log;
+  EXPECT_TRUE(test::read_file(dir + "/converted/model.safetensors") == test::read_file(dir + "/converted-1/model.safetensors"));
+  ASSERT_EQ(test::run_command(fmt::format("{} forward --model {}/init --inputs {} --out {}/fwd.safetensors", m, dir,
+                                          test::fixture("hf-tiny/inputs.safetensors"), dir), &log), 0)
+      << log;
+}
+
 // common/output_policy.h at the command line: a checkpoint replaces its own kind only, never its
 // own input, never a folder of the user's; --force for the last, and the message says so.
 TEST(Cli, ConvertNeverDestroysWhatItDidNotWrite) {
