@@ -1,6 +1,11 @@
 #include "common/staged_files.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <algorithm>
 #include <filesystem>
@@ -41,6 +46,18 @@ std::string StagedFiles::path(const std::string& name) const {
 
 void StagedFiles::commit() {
   MOTIF_CHECK(!committed_, "{}: staged files committed twice", dir_);
+  // Two writers of one folder commit one after the other (an exclusive flock on the folder itself,
+  // which leaves no file behind), so the folder ends with one writer's whole set.
+  const int dir_fd = ::open(dir_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd < 0 || ::flock(dir_fd, LOCK_EX) != 0) {
+    const std::string why = std::strerror(errno);
+    if (dir_fd >= 0) ::close(dir_fd);
+    throw Error(fmt::format("{}: cannot lock the folder to move the new files in ({})", dir_, why));
+  }
+  struct Unlock {
+    int fd;
+    ~Unlock() { ::close(fd); }  // closing drops the lock
+  } unlock{dir_fd};
   std::vector<std::string> names;
   for (const auto& e : fs::directory_iterator(staging_)) names.push_back(e.path().filename().string());
   std::sort(names.begin(), names.end());

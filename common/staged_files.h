@@ -7,7 +7,8 @@
 //   staged.commit();                                  // renames each into out_dir, removes staging
 //
 // Renames within one filesystem allocate no data blocks, so once staging is complete the commit
-// cannot fail for lack of space. A kill during staging leaves only the staging folder, removed the
+// cannot fail for lack of space. Commits into one folder are serialised (flock on the folder), so
+// two writers of the same set leave one writer's whole set. A kill during staging leaves only the staging folder, removed the
 // next time a StagedFiles writes into that folder (remove_write_leftovers_in).
 #pragma once
 

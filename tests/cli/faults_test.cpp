@@ -204,6 +204,28 @@ TEST_F(Faults, ConcurrentWritersLeaveOneCompleteVersion) {
                               "--negatives 1", "--negatives 2", dir + "/shards-c");
 }
 
+// Two evals of one split into one folder: the folder ends with one of the two whole report sets.
+TEST_F(Faults, ConcurrentEvalsLeaveOneWholeReportSet) {
+  const auto eval = [&](const char* threshold) {
+    return fmt::format("{} eval --run {}/run --shards {}/shards --split train --threshold {} --out {}/report-c", m, dir,
+                       dir, threshold, dir);
+  };
+  std::map<std::string, std::string> versions[2];
+  std::string log;
+  for (int k = 0; k < 2; ++k) {
+    fs::remove_all(dir + "/report-c");
+    ASSERT_EQ(test::run_command(eval(k == 0 ? "0.99" : "0.01"), &log), 0) << log;
+    versions[k] = test::snapshot(dir + "/report-c");
+  }
+  ASSERT_NE(versions[0], versions[1]);
+  fs::remove_all(dir + "/report-c");
+  const auto [codes, logs] = concurrently(eval("0.99"), eval("0.01"));
+  EXPECT_EQ(codes.first, 0) << logs;
+  EXPECT_EQ(codes.second, 0) << logs;
+  const auto final_version = test::snapshot(dir + "/report-c");
+  EXPECT_TRUE(final_version == versions[0] || final_version == versions[1]) << "the report mixes two evals' files";
+}
+
 // Two cache-features on one shard folder: one writes, the other is refused while it runs (or runs
 // after it); every shard then holds one writer's features, never a mix of the two dtypes.
 TEST_F(Faults, ConcurrentCacheFeaturesWriteOneVersion) {
