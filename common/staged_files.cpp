@@ -25,7 +25,8 @@ StagedFiles::StagedFiles(std::string dir) : dir_(std::move(dir)) {
   std::error_code ec;
   fs::create_directories(dir_, ec);
   if (ec) throw Error(fmt::format("{}: cannot create the folder ({})", dir_, ec.message()));
-  remove_write_leftovers_in(dir_);
+  // Only staging folders of dead writers: dir may be any folder of the user's (`eval --out .`).
+  remove_write_leftovers((fs::path(dir_) / ".staged").string());
   staging_ = (fs::path(dir_) / fmt::format(".staged.tmp.{}", ::getpid())).string();
   fs::remove_all(staging_, ec);
   fs::create_directory(staging_, ec);

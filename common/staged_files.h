@@ -9,7 +9,7 @@
 // Renames within one filesystem allocate no data blocks, so once staging is complete the commit
 // cannot fail for lack of space. Commits into one folder are serialised (flock on the folder), so
 // two writers of the same set leave one writer's whole set. A kill during staging leaves only the staging folder, removed the
-// next time a StagedFiles writes into that folder (remove_write_leftovers_in).
+// next time a StagedFiles writes into that folder (nothing else in it is touched).
 #pragma once
 
 #include <string>

@@ -77,6 +77,8 @@ TEST_F(StagedFilesTest, TheStagingFolderOfAKilledWriterIsRemovedNextTime) {
   ::waitpid(child, nullptr, 0);
   const fs::path leftover = dir_ / (".staged.tmp." + std::to_string(child));
   fs::create_directories(leftover);
+  const fs::path users = dir_ / ("notes.tmp." + std::to_string(child));  // looks like a leftover, is not ours
+  write_text_atomically(users.string(), "mine\n");
   write_text_atomically((leftover / "val.md").string(), "half a report\n");
   {
     StagedFiles staged(dir_.string());
@@ -84,7 +86,7 @@ TEST_F(StagedFilesTest, TheStagingFolderOfAKilledWriterIsRemovedNextTime) {
     write_text_atomically(staged.path("val.md"), "whole\n");
     staged.commit();
   }
-  EXPECT_EQ(entries(), (std::set<std::string>{"val.md"}));
+  EXPECT_EQ(entries(), (std::set<std::string>{"val.md", users.filename().string()}));
 }
 
 }  // namespace
