@@ -59,7 +59,15 @@ void resolve(void* lib, const char* name, const std::string& path, Fn* out) {
   *out = reinterpret_cast<Fn>(sym);
 }
 
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(__SANITIZE_ADDRESS__)  // GCC's spelling
+#define MOTIF_ADDRESS_SANITIZER 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)  // clang's
+#define MOTIF_ADDRESS_SANITIZER 1
+#endif
+#endif
+
+#if defined(MOTIF_ADDRESS_SANITIZER)
 // ASan's dlopen interceptor refuses RTLD_DEEPBIND, which would let a library bind malloc to libc's
 // beside ASan's. The shim of a sanitizer build lists libasan first (processor/CMakeLists.txt), so
 // its deep binding finds ASan's allocator anyway: an ASan build calls libc's own dlopen.
