@@ -8,8 +8,9 @@
 //
 // Renames within one filesystem allocate no data blocks, so once staging is complete the commit
 // cannot fail for lack of space. Commits into one folder are serialised (flock on the folder), so
-// two writers of the same set leave one writer's whole set. A kill during staging leaves only the staging folder, removed the
-// next time a StagedFiles writes into that folder (nothing else in it is touched).
+// two writers of the same set leave one writer's whole set. A kill during staging leaves only the
+// staging folder, removed the next time a StagedFiles writes into that folder (nothing else in it
+// is touched).
 #pragma once
 
 #include <string>
@@ -29,8 +30,6 @@ class StagedFiles {
   // Renames every file in the staging folder into dir (replacing files of the same name) and
   // removes the staging folder.
   void commit();
-
-  const std::string& dir() const { return dir_; }
 
  private:
   std::string dir_, staging_;

@@ -6,6 +6,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/strings.h"
 #include "weights/safetensors.h"
 #include "weights/tensor_source.h"
 
@@ -67,17 +68,14 @@ int64_t full_vision_tower_parameters(const model::ClipVisionConfig& v) {
 void init_random_weights(model::Llava& model, uint64_t seed) {
   at::NoGradGuard no_grad;
   auto gen = at::make_generator<at::CPUGeneratorImpl>(seed);
-  auto ends = [](const std::string& s, const std::string& x) {
-    return s.size() >= x.size() && s.compare(s.size() - x.size(), x.size(), x) == 0;
-  };
   for (auto& item : model->named_parameters(/*recurse=*/true)) {
     const auto& n = item.key();
     auto p = item.value();
     auto values = at::empty(p.sizes(), at::TensorOptions().dtype(at::kFloat));
     const bool norm = n.find("norm") != std::string::npos || n.find("layrnorm") != std::string::npos;
-    if (norm && ends(n, ".weight")) {
+    if (norm && ends_with(n, ".weight")) {
       values.fill_(1.0);
-    } else if (ends(n, ".bias")) {
+    } else if (ends_with(n, ".bias")) {
       values.zero_();
     } else {
       const bool wide = n.find("q_proj") != std::string::npos || n.find("k_proj") != std::string::npos ||

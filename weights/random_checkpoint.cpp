@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <map>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -14,6 +15,7 @@
 #include "common/error.h"
 #include "common/hashing.h"
 #include "common/log.h"
+#include "common/strings.h"
 #include "model/llava.h"
 #include "weights/safetensors.h"
 
@@ -21,23 +23,15 @@ namespace motif::weights {
 namespace {
 
 bool contains(const std::string& s, const char* part) { return s.find(part) != std::string::npos; }
-bool ends_with(const std::string& s, const std::string& tail) {
-  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
-}
-
-uint64_t tensor_bytes(const ReleaseTensor& t, c10::ScalarType dtype) {
-  uint64_t n = c10::elementSize(dtype);
-  for (const int64_t d : t.shape) n *= static_cast<uint64_t>(d);
-  return n;
-}
+// LayerNorm and RMSNorm tensors ("norm" also matches CLIP's "pre_layrnorm").
+bool is_norm(const std::string& name) { return contains(name, "norm"); }
 
 // HF's sharding: in order, a tensor that would overflow a non-empty shard starts the next one.
-std::vector<std::vector<ReleaseTensor>> plan_shards(const std::vector<ReleaseTensor>& tensors, c10::ScalarType dtype,
-                                                    uint64_t shard_bytes) {
-  std::vector<std::vector<ReleaseTensor>> shards(1);
+std::vector<std::vector<TensorSpec>> plan_shards(const std::vector<TensorSpec>& tensors, uint64_t shard_bytes) {
+  std::vector<std::vector<TensorSpec>> shards(1);
   uint64_t current = 0;
   for (const auto& t : tensors) {
-    const uint64_t bytes = tensor_bytes(t, dtype);
+    const uint64_t bytes = tensor_bytes(t);
     if (!shards.back().empty() && current + bytes > shard_bytes) {
       shards.emplace_back();
       current = 0;
@@ -86,8 +80,7 @@ std::vector<ReleaseTensor> release_tensors(const model::LlavaConfig& config) {
 }
 
 double init_std(const std::string& name, const model::LlavaConfig& config) {
-  const bool norm = contains(name, "norm") || contains(name, "layrnorm");
-  if (ends_with(name, ".bias") || norm) return 0.0;
+  if (ends_with(name, ".bias") || is_norm(name)) return 0.0;
   const bool vision = contains(name, "vision_tower.");
   const bool residual_output = contains(name, "o_proj.") || contains(name, "down_proj.") ||
                                (vision && (contains(name, "out_proj.") || contains(name, "fc2.")));
@@ -99,8 +92,7 @@ double init_std(const std::string& name, const model::LlavaConfig& config) {
 at::Tensor init_tensor(const ReleaseTensor& tensor, const model::LlavaConfig& config, uint64_t seed,
                        c10::ScalarType dtype) {
   const auto options = at::TensorOptions().dtype(at::kFloat);
-  const bool norm = contains(tensor.name, "norm") || contains(tensor.name, "layrnorm");
-  if (norm && ends_with(tensor.name, ".weight")) return at::ones(tensor.shape, options).to(dtype);
+  if (is_norm(tensor.name) && ends_with(tensor.name, ".weight")) return at::ones(tensor.shape, options).to(dtype);
   const double std = init_std(tensor.name, config);
   if (std == 0.0) return at::zeros(tensor.shape, options.dtype(dtype));
   // The tensor's own stream: its values do not depend on which tensors came before it.
@@ -115,15 +107,12 @@ RandomCheckpointSummary write_random_checkpoint(const model::LlavaConfig& reques
   }
   const model::LlavaConfig config = llava_hf_release_config(requested);
   config.validate();
-  const auto tensors = release_tensors(config);
-  const auto shards = plan_shards(tensors, options.dtype, options.shard_bytes);
+  std::vector<TensorSpec> tensors;
+  for (auto& t : release_tensors(config)) tensors.push_back({std::move(t.name), options.dtype, std::move(t.shape)});
+  const auto shards = plan_shards(tensors, options.shard_bytes);
   RandomCheckpointSummary summary;
-  for (const auto& t : tensors) {
-    summary.bytes += tensor_bytes(t, options.dtype);
-    int64_t n = 1;
-    for (const int64_t d : t.shape) n *= d;
-    summary.parameters += n;
-  }
+  for (const auto& t : tensors) summary.bytes += tensor_bytes(t);
+  summary.parameters = static_cast<int64_t>(summary.bytes / c10::elementSize(options.dtype));
   summary.tensors = static_cast<int64_t>(tensors.size());
   for (size_t s = 0; s < shards.size(); ++s) {
     summary.files.push_back(shards.size() == 1 ? std::string("model.safetensors")
@@ -136,21 +125,16 @@ RandomCheckpointSummary write_random_checkpoint(const model::LlavaConfig& reques
   write_output_folder(out, [&](const std::string& tmp) {
     const auto t0 = std::chrono::steady_clock::now();
     uint64_t written = 0;
-    nlohmann::ordered_json weight_map = nlohmann::ordered_json::object();
-    std::map<std::string, std::string> file_of;
+    std::map<std::string, std::string> file_of;  // sorted by name, as HF writes the weight_map
     for (size_t s = 0; s < shards.size(); ++s) {
-      std::vector<TensorSpec> specs;
-      for (const auto& t : shards[s]) {
-        specs.push_back({t.name, options.dtype, t.shape});
-        file_of[t.name] = summary.files[s];
-      }
+      for (const auto& t : shards[s]) file_of[t.name] = summary.files[s];
       write_safetensors_streaming(
-          tmp + "/" + summary.files[s], specs,
+          tmp + "/" + summary.files[s], shards[s],
           [&](const TensorSpec& spec) {
             return init_tensor({spec.name, spec.shape}, config, options.seed, options.dtype);
           },
           {{"producer", "motif init"}, {"seed", std::to_string(options.seed)}});
-      for (const auto& t : shards[s]) written += tensor_bytes(t, options.dtype);
+      for (const auto& t : shards[s]) written += tensor_bytes(t);
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const double rate = static_cast<double>(written) / std::max(seconds, 1e-9);
       log_info("init: {} written ({}/{} shards, {}/s, ETA {:.0f} s)", summary.files[s], s + 1, shards.size(),
@@ -158,10 +142,9 @@ RandomCheckpointSummary write_random_checkpoint(const model::LlavaConfig& reques
                static_cast<double>(summary.bytes - written) / std::max(rate, 1.0));
     }
     if (shards.size() > 1) {
-      for (const auto& [name, file] : file_of) weight_map[name] = file;  // sorted by name, as HF writes it
       nlohmann::ordered_json index;
       index["metadata"] = {{"total_size", summary.bytes}};
-      index["weight_map"] = weight_map;
+      index["weight_map"] = file_of;
       write_text_atomically(tmp + "/model.safetensors.index.json", index.dump(2) + "\n");
     }
     write_text_atomically(tmp + "/config.json", config_json(config, options.dtype));

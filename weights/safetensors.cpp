@@ -115,6 +115,12 @@ at::Tensor SafetensorsFile::tensor(const std::string& name) const {
   return torch::from_blob(data, i.shape, [keep_alive](void*) {}, options);
 }
 
+uint64_t tensor_bytes(const TensorSpec& spec) {
+  uint64_t n = c10::elementSize(spec.dtype);
+  for (const int64_t d : spec.shape) n *= static_cast<uint64_t>(d);
+  return n;
+}
+
 void write_safetensors_streaming(const std::string& path, std::vector<TensorSpec> specs,
                                  const std::function<at::Tensor(const TensorSpec&)>& produce,
                                  std::map<std::string, std::string> metadata) {
@@ -124,11 +130,6 @@ void write_safetensors_streaming(const std::string& path, std::vector<TensorSpec
       throw WeightError(fmt::format("{}: tensor \"{}\" given twice", path, spec.name));
     }
   }
-  const auto bytes_of = [](const TensorSpec& spec) {
-    uint64_t n = c10::elementSize(spec.dtype);
-    for (const int64_t d : spec.shape) n *= static_cast<uint64_t>(d);
-    return n;
-  };
   std::sort(specs.begin(), specs.end(), [](const TensorSpec& a, const TensorSpec& b) {
     const size_t aa = c10::elementSize(a.dtype), ab = c10::elementSize(b.dtype);
     if (aa != ab) return aa > ab;
@@ -144,9 +145,9 @@ void write_safetensors_streaming(const std::string& path, std::vector<TensorSpec
     nlohmann::ordered_json entry;
     entry["dtype"] = dtype_name(spec.dtype);
     entry["shape"] = spec.shape;
-    entry["data_offsets"] = {offset, offset + bytes_of(spec)};
+    entry["data_offsets"] = {offset, offset + tensor_bytes(spec)};
     header[spec.name] = entry;
-    offset += bytes_of(spec);
+    offset += tensor_bytes(spec);
   }
   std::string text = header.dump();
   while (text.size() % 8 != 0) text.push_back(' ');
@@ -165,7 +166,7 @@ void write_safetensors_streaming(const std::string& path, std::vector<TensorSpec
                                       dtype_name(t.scalar_type()), t.sizes().vec(), dtype_name(spec.dtype),
                                       spec.shape));
       }
-      out.write(static_cast<const char*>(t.data_ptr()), static_cast<std::streamsize>(bytes_of(spec)));
+      out.write(static_cast<const char*>(t.data_ptr()), static_cast<std::streamsize>(tensor_bytes(spec)));
       if (!out) throw WeightError(fmt::format("{}: write failed at tensor \"{}\" (disk full?)", tmp, spec.name));
     }
     out.flush();

@@ -67,6 +67,9 @@ void write_safetensors_streaming(const std::string& path, std::vector<TensorSpec
                                  const std::function<at::Tensor(const TensorSpec&)>& produce,
                                  std::map<std::string, std::string> metadata = {});
 
+// Bytes of a spec's data: element size × every dimension.
+uint64_t tensor_bytes(const TensorSpec& spec);
+
 // The same for tensors in memory (made contiguous, CPU).
 void write_safetensors(const std::string& path,
                        const std::vector<std::pair<std::string, at::Tensor>>& tensors,

@@ -9,6 +9,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/strings.h"
 #include "weights/safetensors.h"
 #include "weights/shard_index.h"
 
@@ -79,7 +80,6 @@ class FileSetSource : public TensorSource {
   size_t size() const { return entries_.size(); }
 
  private:
-  static std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
   void add(const std::string& name, Entry e) {
     auto [it, inserted] = entries_.emplace(name, e);
     if (!inserted) {

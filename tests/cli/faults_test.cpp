@@ -206,24 +206,9 @@ TEST_F(Faults, ConcurrentWritersLeaveOneCompleteVersion) {
 
 // Two evals of one split into one folder: the folder ends with one of the two whole report sets.
 TEST_F(Faults, ConcurrentEvalsLeaveOneWholeReportSet) {
-  const auto eval = [&](const char* threshold) {
-    return fmt::format("{} eval --run {}/run --shards {}/shards --split train --threshold {} --out {}/report-c", m, dir,
-                       dir, threshold, dir);
-  };
-  std::map<std::string, std::string> versions[2];
-  std::string log;
-  for (int k = 0; k < 2; ++k) {
-    fs::remove_all(dir + "/report-c");
-    ASSERT_EQ(test::run_command(eval(k == 0 ? "0.99" : "0.01"), &log), 0) << log;
-    versions[k] = test::snapshot(dir + "/report-c");
-  }
-  ASSERT_NE(versions[0], versions[1]);
-  fs::remove_all(dir + "/report-c");
-  const auto [codes, logs] = concurrently(eval("0.99"), eval("0.01"));
-  EXPECT_EQ(codes.first, 0) << logs;
-  EXPECT_EQ(codes.second, 0) << logs;
-  const auto final_version = test::snapshot(dir + "/report-c");
-  EXPECT_TRUE(final_version == versions[0] || final_version == versions[1]) << "the report mixes two evals' files";
+  expect_one_complete_version(fmt::format("{} eval --run {}/run --shards {}/shards --split train --out {}/report-c", m,
+                                          dir, dir, dir),
+                              "--threshold 0.99", "--threshold 0.01", dir + "/report-c");
 }
 
 // Two cache-features on one shard folder: one writes, the other is refused while it runs (or runs
@@ -243,7 +228,9 @@ TEST_F(Faults, ConcurrentCacheFeaturesWriteOneVersion) {
   ASSERT_NE(versions[0], versions[1]);
   const auto [codes, logs] = concurrently(cache("f32"), cache("bf16"));
   EXPECT_TRUE(codes.first == 0 || codes.second == 0) << logs;
-  if (codes.first != 0 || codes.second != 0) EXPECT_THAT(logs, HasSubstr("in use by another process"));
+  if (codes.first != 0 || codes.second != 0) {
+    EXPECT_THAT(logs, HasSubstr("in use by another process"));
+  }
   const auto final_version = test::snapshot(shards);
   EXPECT_TRUE(final_version == versions[0] || final_version == versions[1]) << "the shards mix two writers' features\n"
                                                                              << logs;
