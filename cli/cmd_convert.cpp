@@ -23,13 +23,17 @@ Action register_convert(CLI::App& app) {
     check_output_folder(target);  // before the model loads
     auto spec = o->spec();
     const auto stored = spec.dtype;
-    spec.dtype = at::kFloat;
-    if (stored == at::kBFloat16) spec.dtype = at::kBFloat16;  // avoid an fp32 copy of a 7B model
+    // Every tensor stays as the file holds it (mapped, not copied) and is cast as it is written,
+    // its pages handed back afterwards: memory holds about one tensor, not the model.
+    spec.keep_stored_dtype = true;
     auto loaded = weights::load_model(spec);
     log_info("loaded {} tensors ({}), skipped {} unused", loaded.report.loaded,
              weights::layout_name(loaded.report.layout), loaded.report.skipped.size());
-    weights::save_checkpoint(loaded.model, loaded.config, target, stored,
-                           {{"producer", "motif convert"}, {"source", o->weights}});
+    weights::SaveOptions save;
+    save.dtype = stored;
+    save.metadata = {{"producer", "motif convert"}, {"source", o->weights}};
+    save.drop_mapped_pages = true;
+    weights::save_checkpoint(loaded.model, loaded.config, target, save);
     log_info("wrote {}/model.safetensors and {}/config.json", *out, *out);
   };
 }

@@ -7,6 +7,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/strings.h"
+#include "weights/mapped_pages.h"
 #include "weights/safetensors.h"
 #include "weights/tensor_source.h"
 
@@ -29,19 +30,31 @@ LoadedModel load_model(const ModelSpec& spec) {
   out.model = model::Llava(out.config, at::TensorOptions().dtype(spec.dtype));
   std::vector<std::shared_ptr<TensorSource>> sources{open_tensor_source(spec.weights)};
   if (!spec.vision.empty()) sources.push_back(open_tensor_source(spec.vision));
-  out.report = load_weights(*out.model, out.config, *combine_sources(sources), {spec.dtype, {}});
+  out.report = load_weights(*out.model, out.config, *combine_sources(sources),
+                            {spec.dtype, spec.keep_stored_dtype, {}});
   out.model->eval();
   return out;
 }
 
 void save_checkpoint(model::Llava& model, const model::LlavaConfig& config, const OutputTarget& out,
-                     c10::ScalarType dtype, const std::map<std::string, std::string>& metadata) {
+                     const SaveOptions& options) {
+  std::map<std::string, at::Tensor> params;
+  std::vector<TensorSpec> specs;
+  for (const auto& item : model->named_parameters(/*recurse=*/true)) {
+    params.emplace(item.key(), item.value().detach());
+    specs.push_back({item.key(), options.dtype, item.value().sizes().vec()});
+  }
+  const auto produce = [&](const TensorSpec& spec) {
+    const at::Tensor& value = params.at(spec.name);
+    at::NoGradGuard no_grad;
+    return (options.transform ? options.transform(spec.name, value) : value).to(options.dtype);
+  };
+  const auto written = [&](const TensorSpec& spec) {
+    const at::Tensor& value = params.at(spec.name);
+    if (options.drop_mapped_pages) drop_mapped_pages(value.data_ptr(), value.nbytes());
+  };
   write_output_folder(out, [&](const std::string& tmp) {
-    std::vector<std::pair<std::string, at::Tensor>> tensors;
-    for (const auto& item : model->named_parameters(/*recurse=*/true)) {
-      tensors.emplace_back(item.key(), item.value().detach().to(dtype));
-    }
-    write_safetensors(tmp + "/model.safetensors", tensors, metadata);
+    write_safetensors_streaming(tmp + "/model.safetensors", specs, produce, options.metadata, written);
     write_text_atomically(tmp + "/config.json", model::to_hf_config_json(config));
   });
 }

@@ -2,6 +2,7 @@
 // (HF LlavaConfig). `motif convert` writes them from any supported layout; everything loads them.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <string>
 
@@ -23,6 +24,8 @@ struct ModelSpec {
   std::string config;      // config.json, YAML, preset name; empty: <weights folder>/config.json
   std::string vision;      // optional separate CLIP checkpoint (liuhaotian/llava-v1.5-7b)
   c10::ScalarType dtype = at::kFloat;
+  // Keep every tensor in the file's dtype instead of dtype (LoadOptions::keep_stored_dtype).
+  bool keep_stored_dtype = false;
 };
 
 // Resolves the config, builds the model and loads the weights strictly.
@@ -31,10 +34,21 @@ LoadedModel load_model(const ModelSpec& spec);
 // The config for a spec without loading weights (for tools that only need shapes).
 model::LlavaConfig resolve_config(const ModelSpec& spec);
 
+struct SaveOptions {
+  c10::ScalarType dtype = at::kFloat;  // every tensor is stored in this dtype
+  std::map<std::string, std::string> metadata;
+  // The tensor stored for a parameter (default: the parameter itself), before the cast to dtype.
+  std::function<at::Tensor(const std::string& name, const at::Tensor& value)> transform;
+  // Hand each parameter's mapped pages back once it is written (weights/mapped_pages.h), for
+  // commands that stream a model through once: resident memory then holds about one tensor.
+  bool drop_mapped_pages = false;
+};
+
 // Writes OUT/model.safetensors + OUT/config.json by the output policy (common/output_policy.h:
-// temporary folder, marker, atomic swap; out.kind is kCheckpoint).
+// temporary folder, marker, atomic swap; out.kind is kCheckpoint). Streamed: one parameter is
+// transformed, cast, written and dropped at a time (write_safetensors_streaming).
 void save_checkpoint(model::Llava& model, const model::LlavaConfig& config, const OutputTarget& out,
-                     c10::ScalarType dtype, const std::map<std::string, std::string>& metadata = {});
+                     const SaveOptions& options);
 
 // Parameter counts per part, from shapes (works on a model built on the meta device).
 struct ParamCounts {

@@ -18,6 +18,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "weights/mapped_pages.h"
 
 namespace motif::weights {
 namespace {
@@ -80,6 +81,7 @@ std::shared_ptr<SafetensorsFile> SafetensorsFile::open(const std::string& path) 
   if (map == MAP_FAILED) fail(path, "mmap failed");
   file->map_ = map;
   file->map_size_ = file_size;
+  register_file_mapping(map, file_size);
   const auto* bytes = static_cast<const uint8_t*>(map);
 
   auto header = parse_safetensors_header(bytes, file_size, path);
@@ -90,7 +92,9 @@ std::shared_ptr<SafetensorsFile> SafetensorsFile::open(const std::string& path) 
 }
 
 SafetensorsFile::~SafetensorsFile() {
-  if (map_ != nullptr) ::munmap(map_, map_size_);
+  if (map_ == nullptr) return;
+  unregister_file_mapping(map_);
+  ::munmap(map_, map_size_);
 }
 
 const TensorInfo& SafetensorsFile::info(const std::string& name) const {
@@ -123,7 +127,8 @@ uint64_t tensor_bytes(const TensorSpec& spec) {
 
 void write_safetensors_streaming(const std::string& path, std::vector<TensorSpec> specs,
                                  const std::function<at::Tensor(const TensorSpec&)>& produce,
-                                 std::map<std::string, std::string> metadata) {
+                                 std::map<std::string, std::string> metadata,
+                                 const std::function<void(const TensorSpec&)>& written) {
   std::set<std::string> names;
   for (const auto& spec : specs) {
     if (!names.insert(spec.name).second) {
@@ -168,6 +173,7 @@ void write_safetensors_streaming(const std::string& path, std::vector<TensorSpec
       }
       out.write(static_cast<const char*>(t.data_ptr()), static_cast<std::streamsize>(tensor_bytes(spec)));
       if (!out) throw WeightError(fmt::format("{}: write failed at tensor \"{}\" (disk full?)", tmp, spec.name));
+      if (written) written(spec);
     }
     out.flush();
     if (!out) throw WeightError(fmt::format("{}: write failed (disk full?)", tmp));

@@ -63,9 +63,11 @@ struct TensorSpec {
 // at a time (motif init writes 7B models this way). Header padded with spaces to a multiple of 8;
 // __metadata__ always has format=pt. Written to a temporary name and renamed, so `path` is either
 // old or complete. A produced tensor of another dtype or shape than its spec is a WeightError.
+// written(spec), when given, is called once a tensor's bytes are handed to the file.
 void write_safetensors_streaming(const std::string& path, std::vector<TensorSpec> specs,
                                  const std::function<at::Tensor(const TensorSpec&)>& produce,
-                                 std::map<std::string, std::string> metadata = {});
+                                 std::map<std::string, std::string> metadata = {},
+                                 const std::function<void(const TensorSpec&)>& written = nullptr);
 
 // Bytes of a spec's data: element size × every dimension.
 uint64_t tensor_bytes(const TensorSpec& spec);

@@ -9,6 +9,7 @@
 
 #include "common/hashing.h"
 #include "model/llava.h"
+#include "weights/mapped_pages.h"
 
 namespace motif::weights {
 namespace {
@@ -73,6 +74,8 @@ uint64_t vision_weights_hash(model::LlavaImpl& model) {
     for (int64_t d : tensor.sizes()) h.word(static_cast<uint64_t>(d));
     const at::Tensor t = tensor.detach().to(at::kCPU).contiguous();
     h.bytes(t.data_ptr(), t.numel() * t.element_size());
+    // Read once: a run on cached features never runs the tower, so its pages need not stay.
+    drop_mapped_pages(t.data_ptr(), t.nbytes());
   }
   return h.value();
 }

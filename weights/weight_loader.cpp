@@ -69,7 +69,7 @@ LoadReport load_weights(torch::nn::Module& model, const model::LlavaConfig& conf
       continue;
     }
     auto t = source.get(name);
-    if (t.scalar_type() != options.dtype) t = t.to(options.dtype);
+    if (!options.keep_stored_dtype && t.scalar_type() != options.dtype) t = t.to(options.dtype);
     param->set_data(t);
     ++report.loaded;
   }

@@ -18,6 +18,10 @@ namespace motif::weights {
 struct LoadOptions {
   // Parameters take this dtype; tensors already in it are used zero-copy (mmap'd safetensors).
   c10::ScalarType dtype = at::kFloat;
+  // Each parameter keeps its checkpoint tensor's dtype instead (zero-copy for every mapped tensor,
+  // a mixed-dtype file stays mixed): for commands that stream the weights through once (convert,
+  // merge) and cast each tensor as they write it, never for running the model.
+  bool keep_stored_dtype = false;
   // Names (canonical) allowed to be absent, e.g. when a separate CLIP checkpoint is expected.
   std::vector<std::string> optional_prefixes;
 };

@@ -6,7 +6,10 @@
 #include <fstream>
 
 #include "common/output_policy.h"
+#include "lora/adapter_io.h"
+#include "lora/inject.h"
 #include "tests/support/tiny_llava.h"
+#include "weights/checkpoint.h"
 
 namespace motif::lora {
 namespace {
@@ -123,6 +126,46 @@ TEST_F(CliLora, MergeThenForwardEqualsAdapterForward) {
   EXPECT_EQ(test::run_command(merge.substr(0, merge.rfind("--out")) + "--out " + trained, &log), 2) << log;
   EXPECT_THAT(log, ::testing::HasSubstr("holds motif's adapter output"));
   EXPECT_EQ(test::read_file(trained + "/adapter_config.json"), "{}");
+}
+
+// merge streams the base as its file stores it: a bf16 base merged into f32 must equal the merge of
+// the same base loaded in fp32 (bf16 → fp32 is exact), and the adapter's fp32 projector must reach
+// the output unrounded.
+TEST_F(CliLora, MergeOfABf16BaseEqualsTheFp32MergeAndKeepsTheProjectorExact) {
+  std::string log;
+  const auto m = test::motif_binary();
+  ASSERT_EQ(test::run_command(fmt::format("{} convert --in {} --out {}/bf16 --dtype bf16", m,
+                                          test::fixture("hf-tiny"), dir), &log), 0) << log;
+  const auto trained = dir + "/trained";
+  {
+    auto model = test_util::load_tiny();
+    LoraConfig config;
+    config.r = 4;
+    config.lora_alpha = 8;
+    auto injected = inject_lora(model, config, /*seed=*/1);
+    at::NoGradGuard no_grad;
+    auto gen = at::make_generator<at::CPUGeneratorImpl>(3);
+    for (const auto& layer : injected.layers()) layer.delta->lora_B().normal_(0.0, 0.05, gen);
+    for (auto& p : model->multi_modal_projector->parameters()) p.normal_(0.0, 0.05, gen);  // not bf16 values
+    save_adapter(trained, injected, model);
+  }
+  ASSERT_EQ(test::run_command(fmt::format("{} merge --model {}/bf16 --adapter {} --out {}/merged32", m, dir,
+                                          trained, dir), &log), 0) << log;
+  weights::ModelSpec spec;
+  spec.weights = dir + "/bf16";
+  spec.dtype = at::kFloat;
+  auto reference = weights::load_model(spec);
+  load_adapter(trained, reference.model).merge_and_unload();
+  auto merged = weights::SafetensorsFile::open(dir + "/merged32/model.safetensors");
+  const auto params = reference.model->named_parameters(/*recurse=*/true);
+  ASSERT_EQ(merged->tensors().size(), params.size());
+  for (const auto& item : params) {
+    EXPECT_TRUE(at::equal(merged->tensor(item.key()), item.value())) << item.key();
+  }
+  auto projector = weights::SafetensorsFile::open(trained + "/non_lora_trainables.safetensors");
+  const auto stored = projector->tensor("base_model.model.multi_modal_projector.linear_1.weight");
+  EXPECT_TRUE(at::equal(merged->tensor("multi_modal_projector.linear_1.weight"), stored));
+  EXPECT_FALSE(at::equal(stored, stored.to(at::kBFloat16).to(at::kFloat))) << "the test needs non-bf16 values";
 }
 
 }  // namespace

@@ -1,0 +1,78 @@
+#include "weights/mapped_pages.h"
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <fstream>
+#include <string>
+
+#include "tests/support/test_support.h"
+#include "weights/safetensors.h"
+
+namespace motif::weights {
+namespace {
+
+// The process's file-backed resident pages (/proc/self/status RssFile), in KiB.
+int64_t rss_file_kib() {
+  std::ifstream status("/proc/self/status");
+  std::string key;
+  while (status >> key) {
+    if (key == "RssFile:") {
+      int64_t kib = 0;
+      status >> kib;
+      return kib;
+    }
+    status.ignore(1 << 20, '\n');
+  }
+  return -1;
+}
+
+TEST(MappedPages, WrittenTensorsPagesGoBackAndTheValuesStay) {
+  const auto path = test::temp_dir("mapped_pages") + "/w.safetensors";
+  const auto values = at::arange(0, 16 << 20, at::kFloat).reshape({4096, 4096}).to(at::kBFloat16);  // 32 MiB
+  write_safetensors(path, {{"w", values}});
+  auto file = SafetensorsFile::open(path);
+  const auto view = file->tensor("w");
+  const int64_t before = rss_file_kib();
+  ASSERT_TRUE(at::equal(view, values));  // touches every page of the mapping
+  const int64_t touched = rss_file_kib();
+  EXPECT_GT(touched - before, 30 * 1024) << "reading 32 MiB of a mapping should make it resident";
+
+  EXPECT_TRUE(drop_mapped_pages(view.data_ptr(), view.nbytes()));
+  EXPECT_LT(rss_file_kib(), touched - 30 * 1024) << "the tensor's pages should have left the resident set";
+  EXPECT_TRUE(at::equal(view, values)) << "a dropped page faults back in with the file's bytes";
+}
+
+TEST(MappedPages, AWrittenPageIsNeverDiscarded) {
+  const auto path = test::temp_dir("mapped_pages") + "/written.safetensors";
+  write_safetensors(path, {{"w", at::zeros({1 << 20}, at::kFloat)}});  // 4 MiB
+  auto file = SafetensorsFile::open(path);
+  auto view = file->tensor("w");
+  view.fill_(3.0f);  // copy-on-write: the process's own pages now
+  drop_mapped_pages(view.data_ptr(), view.nbytes());
+  EXPECT_TRUE(at::equal(view, at::full({1 << 20}, 3.0f))) << "written values must survive";
+}
+
+TEST(MappedPages, MemoryThatIsNoFileMappingIsLeftAlone) {
+  auto heap = at::full({1 << 20}, 7.0f);
+  EXPECT_FALSE(drop_mapped_pages(heap.data_ptr(), heap.nbytes()));
+  EXPECT_TRUE(at::equal(heap, at::full({1 << 20}, 7.0f)));  // not zeroed by a stray MADV_DONTNEED
+
+  const auto path = test::temp_dir("mapped_pages") + "/small.safetensors";
+  write_safetensors(path, {{"a", at::ones({256}, at::kFloat)}});
+  const void* mapped = nullptr;
+  size_t bytes = 0;
+  {
+    auto file = SafetensorsFile::open(path);
+    const auto a = file->tensor("a");
+    mapped = a.data_ptr();
+    bytes = a.nbytes();
+    EXPECT_TRUE(drop_mapped_pages(mapped, bytes));
+    // A range running past the mapping's end is not the mapping's.
+    EXPECT_FALSE(drop_mapped_pages(mapped, bytes + (64 << 20)));
+  }
+  EXPECT_FALSE(drop_mapped_pages(mapped, bytes)) << "an unmapped file's range is forgotten";
+}
+
+}  // namespace
+}  // namespace motif::weights
