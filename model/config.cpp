@@ -82,6 +82,12 @@ LlavaConfig load_hf_config(const std::string& path) {
   }
   LlavaConfig c;
   c.name = fs::path(path).parent_path().filename().string();
+  if (j.contains("mm_vision_tower") && !j.contains("vision_config")) {
+    throw ConfigError(fmt::format("{}: an original LLaVA config.json (mm_vision_tower \"{}\") does not "
+                                  "describe the vision tower; pass --config (a preset such as "
+                                  "llava-1.5-7b, or a YAML file)",
+                                  path, j.at("mm_vision_tower").is_string() ? j.at("mm_vision_tower").get<std::string>() : "?"));
+  }
   if (!j.contains("text_config") || !j.contains("vision_config")) {
     throw ConfigError(fmt::format("{}: expected an HF LlavaConfig with \"text_config\" and "
                                   "\"vision_config\"",

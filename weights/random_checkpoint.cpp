@@ -18,9 +18,11 @@
 #include "common/strings.h"
 #include "model/llava.h"
 #include "weights/safetensors.h"
+#include "weights/weight_names.h"
 
 namespace motif::weights {
 namespace {
+namespace fs = std::filesystem;
 
 bool contains(const std::string& s, const char* part) { return s.find(part) != std::string::npos; }
 // LayerNorm and RMSNorm tensors ("norm" also matches CLIP's "pre_layrnorm").
@@ -51,7 +53,58 @@ std::string config_json(const model::LlavaConfig& config, c10::ScalarType dtype)
   return j.dump(2) + "\n";
 }
 
+// liuhaotian/llava-v1.5-7b's config.json keys: the LLM's LlamaConfig flat, the mm_* keys of LLaVA.
+std::string original_config_json(const model::LlavaConfig& config, c10::ScalarType dtype) {
+  const auto hf = nlohmann::ordered_json::parse(model::to_hf_config_json(config));
+  nlohmann::ordered_json j;
+  j["architectures"] = {"LlavaLlamaForCausalLM"};
+  j["model_type"] = "llava";
+  for (const auto& [key, value] : hf.at("text_config").items()) {
+    if (key != "model_type") j[key] = value;
+  }
+  j["bos_token_id"] = 1;
+  j["eos_token_id"] = 2;
+  j["pad_token_id"] = 0;
+  j["tie_word_embeddings"] = false;
+  j["torch_dtype"] = dtype == at::kBFloat16 ? "bfloat16" : "float32";
+  const auto& v = config.vision;
+  const bool clip_l_336 = v.hidden_size == 1024 && v.num_hidden_layers == 24 && v.image_size == 336 && v.patch_size == 14;
+  j["mm_vision_tower"] = clip_l_336 ? "openai/clip-vit-large-patch14-336" : std::string(kSeparateVisionFile);
+  j["mm_hidden_size"] = v.hidden_size;
+  j["mm_projector_type"] = "mlp2x_gelu";
+  j["mm_vision_select_layer"] = config.vision_feature_layer;
+  j["mm_vision_select_feature"] = "patch";
+  j["image_aspect_ratio"] = "pad";
+  j["mm_use_im_start_end"] = false;
+  j["mm_use_im_patch_token"] = false;
+  return j.dump(2) + "\n";
+}
+
+// The CLIP checkpoint's config.json beside its weights (CLIPConfig with the vision part only).
+std::string clip_config_json(const model::LlavaConfig& config) {
+  const auto hf = nlohmann::ordered_json::parse(model::to_hf_config_json(config));
+  nlohmann::ordered_json j;
+  j["architectures"] = {"CLIPModel"};
+  j["model_type"] = "clip";
+  j["vision_config"] = hf.at("vision_config");
+  return j.dump(2) + "\n";
+}
+
+// A file of the checkpoint: its name under DIR and its tensors (as written, with the canonical
+// name each one's values are drawn for).
+struct PlannedFile {
+  std::string name;
+  std::vector<TensorSpec> tensors;
+  std::map<std::string, std::string> canonical;  // written name → canonical name
+};
+
 }  // namespace
+
+ReleaseLayout parse_release_layout(const std::string& text, const std::string& where) {
+  if (text == "llava-hf") return ReleaseLayout::kLlavaHf;
+  if (text == "original") return ReleaseLayout::kOriginal;
+  throw ConfigError(fmt::format("{}: \"{}\": expected llava-hf or original", where, text));
+}
 
 model::LlavaConfig llava_hf_release_config(model::LlavaConfig config) {
   if (config.image_token_index < 0) {
@@ -105,49 +158,87 @@ RandomCheckpointSummary write_random_checkpoint(const model::LlavaConfig& reques
   if (options.dtype != at::kBFloat16 && options.dtype != at::kFloat) {
     throw ConfigError("init: --dtype: expected bf16 or f32");
   }
-  const model::LlavaConfig config = llava_hf_release_config(requested);
+  const bool original = options.layout == ReleaseLayout::kOriginal;
+  const model::LlavaConfig config = original ? requested : llava_hf_release_config(requested);
   config.validate();
-  std::vector<TensorSpec> tensors;
-  for (auto& t : release_tensors(config)) tensors.push_back({std::move(t.name), options.dtype, std::move(t.shape)});
-  const auto shards = plan_shards(tensors, options.shard_bytes);
-  RandomCheckpointSummary summary;
-  for (const auto& t : tensors) summary.bytes += tensor_bytes(t);
-  summary.parameters = static_cast<int64_t>(summary.bytes / c10::elementSize(options.dtype));
-  summary.tensors = static_cast<int64_t>(tensors.size());
-  for (size_t s = 0; s < shards.size(); ++s) {
-    summary.files.push_back(shards.size() == 1 ? std::string("model.safetensors")
-                                               : fmt::format("model-{:05d}-of-{:05d}.safetensors", s + 1, shards.size()));
+  // The LLM + projector are sharded; the original layout's tower goes to its own CLIP file.
+  std::vector<TensorSpec> sharded;
+  PlannedFile vision{kSeparateVisionFile, {}, {}};
+  std::map<std::string, std::string> canonical;
+  for (auto& t : release_tensors(config)) {
+    const bool tower = starts_with(t.name, "vision_tower.");
+    std::string written = t.name;
+    if (original) written = tower ? t.name.substr(std::string("vision_tower.").size()) : original_llava_name(t.name);
+    TensorSpec spec{written, options.dtype, std::move(t.shape)};
+    if (original && tower) {
+      vision.canonical[written] = t.name;
+      vision.tensors.push_back(std::move(spec));
+    } else {
+      canonical[written] = t.name;
+      sharded.push_back(std::move(spec));
+    }
   }
-  log_info("init: {} ({} parameters, {} tensors, {}) in {} shard{} of at most {}, seed {}", config.name,
-           summary.parameters, summary.tensors, format_byte_size(summary.bytes), shards.size(),
-           shards.size() == 1 ? "" : "s", format_byte_size(options.shard_bytes), options.seed);
+  const auto shards = plan_shards(sharded, options.shard_bytes);
+  std::vector<PlannedFile> files;
+  for (size_t s = 0; s < shards.size(); ++s) {
+    PlannedFile f{shards.size() == 1 ? std::string("model.safetensors")
+                                     : fmt::format("model-{:05d}-of-{:05d}.safetensors", s + 1, shards.size()),
+                  shards[s], {}};
+    for (const auto& t : f.tensors) f.canonical[t.name] = canonical.at(t.name);
+    files.push_back(std::move(f));
+  }
+  if (original) files.push_back(std::move(vision));
+
+  RandomCheckpointSummary summary;
+  uint64_t sharded_bytes = 0;
+  for (const auto& f : files) {
+    summary.files.push_back(f.name);
+    for (const auto& t : f.tensors) summary.bytes += tensor_bytes(t);
+    summary.tensors += static_cast<int64_t>(f.tensors.size());
+  }
+  for (const auto& t : sharded) sharded_bytes += tensor_bytes(t);
+  summary.parameters = static_cast<int64_t>(summary.bytes / c10::elementSize(options.dtype));
+  log_info("init: {} ({} parameters, {} tensors, {}), {} layout, {} shard{} of at most {}{}, seed {}", config.name,
+           summary.parameters, summary.tensors, format_byte_size(summary.bytes), original ? "original" : "llava-hf",
+           shards.size(), shards.size() == 1 ? "" : "s", format_byte_size(options.shard_bytes),
+           original ? " + the CLIP file" : "", options.seed);
 
   write_output_folder(out, [&](const std::string& tmp) {
     const auto t0 = std::chrono::steady_clock::now();
     uint64_t written = 0;
     std::map<std::string, std::string> file_of;  // sorted by name, as HF writes the weight_map
-    for (size_t s = 0; s < shards.size(); ++s) {
-      for (const auto& t : shards[s]) file_of[t.name] = summary.files[s];
+    for (size_t i = 0; i < files.size(); ++i) {
+      const auto& f = files[i];
+      if (i < shards.size()) {
+        for (const auto& t : f.tensors) file_of[t.name] = f.name;
+      }
+      fs::create_directories(fs::path(tmp + "/" + f.name).parent_path());
       write_safetensors_streaming(
-          tmp + "/" + summary.files[s], shards[s],
+          tmp + "/" + f.name, f.tensors,
           [&](const TensorSpec& spec) {
-            return init_tensor({spec.name, spec.shape}, config, options.seed, options.dtype);
+            return init_tensor({f.canonical.at(spec.name), spec.shape}, config, options.seed, options.dtype);
           },
           {{"producer", "motif init"}, {"seed", std::to_string(options.seed)}});
-      for (const auto& t : shards[s]) written += tensor_bytes(t);
+      for (const auto& t : f.tensors) written += tensor_bytes(t);
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const double rate = static_cast<double>(written) / std::max(seconds, 1e-9);
-      log_info("init: {} written ({}/{} shards, {}/s, ETA {:.0f} s)", summary.files[s], s + 1, shards.size(),
+      log_info("init: {} written ({}/{} files, {}/s, ETA {:.0f} s)", f.name, i + 1, files.size(),
                format_byte_size(static_cast<uint64_t>(rate)),
                static_cast<double>(summary.bytes - written) / std::max(rate, 1.0));
     }
     if (shards.size() > 1) {
       nlohmann::ordered_json index;
-      index["metadata"] = {{"total_size", summary.bytes}};
+      index["metadata"] = {{"total_size", sharded_bytes}};
       index["weight_map"] = file_of;
       write_text_atomically(tmp + "/model.safetensors.index.json", index.dump(2) + "\n");
     }
-    write_text_atomically(tmp + "/config.json", config_json(config, options.dtype));
+    if (original) {
+      write_text_atomically(tmp + "/config.json", original_config_json(config, options.dtype));
+      write_text_atomically(tmp + "/" + fs::path(kSeparateVisionFile).parent_path().string() + "/config.json",
+                            clip_config_json(config));
+    } else {
+      write_text_atomically(tmp + "/config.json", config_json(config, options.dtype));
+    }
   });
   return summary;
 }

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "tests/support/test_support.h"
 #include "weights/safetensors.h"
@@ -67,7 +68,7 @@ TEST(Cli, InitWritesAShardedReleaseThatEveryCommandLoads) {
   const auto m = test::motif_binary();
   ASSERT_EQ(test::run_command(fmt::format("{} init --config tiny --out {}/init --seed 5 --shard-size 64KB", m, dir), &log), 0)
       << log;
-  EXPECT_THAT(log, HasSubstr("shards, "));
+  EXPECT_THAT(log, HasSubstr("/8 files, "));
   EXPECT_THAT(log, HasSubstr("ETA"));
   EXPECT_TRUE(std::filesystem::exists(dir + "/init/model.safetensors.index.json"));
   ASSERT_EQ(test::run_command(fmt::format("{} inspect {}/init", m, dir), &log), 0) << log;
@@ -84,6 +85,46 @@ TEST(Cli, InitWritesAShardedReleaseThatEveryCommandLoads) {
   ASSERT_EQ(test::run_command(fmt::format("{} forward --model {}/init --inputs {} --out {}/fwd.safetensors", m, dir,
                                           test::fixture("hf-tiny/inputs.safetensors"), dir), &log), 0)
       << log;
+}
+
+// --layout original: liuhaotian's names in the shards, the tower in its own CLIP file; read back
+// with --vision and --config it is the same model as the llava-hf layout of the same seed.
+TEST(Cli, InitOriginalLayoutIsTheSameModelUnderLiuhaotiansNames) {
+  const auto dir = test::temp_dir("cli-init-original");
+  std::string log;
+  const auto m = test::motif_binary();
+  ASSERT_EQ(test::run_command(fmt::format("{} init --config tiny --out {}/orig --seed 5 --layout original "
+                                          "--shard-size 64KB", m, dir), &log), 0) << log;
+  const auto index = nlohmann::json::parse(test::read_file(dir + "/orig/model.safetensors.index.json"));
+  ASSERT_GT(index.at("weight_map").size(), 0u);
+  for (const auto& [name, file] : index.at("weight_map").items()) {
+    EXPECT_TRUE(name.rfind("model.", 0) == 0 || name.rfind("lm_head.", 0) == 0) << name;
+    EXPECT_EQ(name.find("vision"), std::string::npos) << name;
+  }
+  EXPECT_TRUE(index.at("weight_map").contains("model.mm_projector.0.weight"));
+  auto clip = weights::SafetensorsFile::open(dir + "/orig/clip-vision/model.safetensors");
+  EXPECT_TRUE(clip->contains("vision_model.post_layernorm.weight"));
+  for (const auto& item : clip->tensors()) EXPECT_EQ(item.first.rfind("vision_model.", 0), 0u) << item.first;
+  const auto config = nlohmann::json::parse(test::read_file(dir + "/orig/config.json"));
+  EXPECT_EQ(config.at("architectures")[0], "LlavaLlamaForCausalLM");
+  EXPECT_EQ(config.at("mm_projector_type"), "mlp2x_gelu");
+  // liuhaotian's config.json does not describe the tower: the message says what to pass.
+  EXPECT_NE(test::run_command(fmt::format("{} convert --in {}/orig --out {}/c-orig --dtype bf16", m, dir, dir), &log), 0);
+  EXPECT_THAT(log, HasSubstr("pass --config"));
+  ASSERT_EQ(test::run_command(fmt::format("{} convert --in {}/orig --vision {}/orig/clip-vision/model.safetensors "
+                                          "--config tiny --out {}/c-orig --dtype bf16", m, dir, dir, dir), &log), 0) << log;
+  EXPECT_THAT(log, HasSubstr("original"));
+  ASSERT_EQ(test::run_command(fmt::format("{} init --config tiny --out {}/hf --seed 5", m, dir), &log), 0) << log;
+  ASSERT_EQ(test::run_command(fmt::format("{} convert --in {}/hf --out {}/c-hf --dtype bf16", m, dir, dir), &log), 0) << log;
+  auto from_original = weights::SafetensorsFile::open(dir + "/c-orig/model.safetensors");
+  auto from_hf = weights::SafetensorsFile::open(dir + "/c-hf/model.safetensors");
+  ASSERT_EQ(from_original->tensors().size(), from_hf->tensors().size());
+  for (const auto& item : from_hf->tensors()) {
+    ASSERT_TRUE(from_original->contains(item.first)) << item.first;
+    EXPECT_TRUE(at::equal(from_original->tensor(item.first), from_hf->tensor(item.first))) << item.first;
+  }
+  EXPECT_NE(test::run_command(fmt::format("{} init --config tiny --out {}/x --layout sideways", m, dir), &log), 0);
+  EXPECT_THAT(log, HasSubstr("expected llava-hf or original"));
 }
 
 // common/output_policy.h at the command line: a checkpoint replaces its own kind only, never its
