@@ -14,7 +14,7 @@ add_dependencies(motif_test_support motif)
 motif_test_code(motif_test_support)
 
 # One binary per room; tests/<room>/ holds the tests of <room>/ (tests/cli/ the subcommands).
-set(MOTIF_COMMON_TEST_SRCS common/hashing_test.cpp common/install_paths_test.cpp common/output_policy_test.cpp common/staged_files_test.cpp common/byte_size_test.cpp)
+set(MOTIF_COMMON_TEST_SRCS common/hashing_test.cpp common/install_paths_test.cpp common/output_policy_test.cpp common/staged_files_test.cpp common/byte_size_test.cpp common/memory_usage_test.cpp)
 motif_torch_free(${MOTIF_COMMON_TEST_SRCS})
 motif_test(common_tests SRCS ${MOTIF_COMMON_TEST_SRCS} DEPS motif_common)
 
@@ -28,6 +28,7 @@ motif_test(model_tests
 
 motif_test(weights_tests
   SRCS weights/safetensors_test.cpp weights/weight_loader_test.cpp weights/random_checkpoint_test.cpp
+       weights/mapped_pages_test.cpp
   DEPS motif_weights motif_model)
 
 motif_test(lora_tests

@@ -2,6 +2,7 @@
 
 #include <torch/torch.h>
 
+#include "common/allocator.h"
 #include "common/error.h"
 #include "common/strings.h"
 
@@ -44,7 +45,11 @@ double TrainingOptimizer::step() {
   const double norm =
       optim_.max_grad_norm > 0 ? torch::nn::utils::clip_grad_norm_(tensors_, optim_.max_grad_norm) : 0.0;
   adamw_->step();
-  adamw_->zero_grad();
+  // Gradients are dropped, not zeroed (PyTorch's zero_grad(set_to_none=True)): the next backward
+  // allocates them while it frees activations, so the forward pass never holds both, and the
+  // allocator's free pages go back (common/allocator.h). At 7B: 1.3 GB of fp32 gradients.
+  for (auto& t : tensors_) t.mutable_grad().reset();
+  release_free_memory();
   return norm;
 }
 

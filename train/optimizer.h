@@ -23,8 +23,8 @@ class TrainingOptimizer {
   void set_lr_multiplier(double multiplier);
   double lr() const { return current_lr_; }  // the first group's, as logged
 
-  // Clips (max_grad_norm > 0), steps and zeroes the gradients; the gradient norm before
-  // clipping (0 without clipping).
+  // Clips (max_grad_norm > 0), steps and drops the gradients (undefined until the next
+  // backward); the gradient norm before clipping (0 without clipping).
   double step();
 
   void save(const std::string& path);

@@ -13,6 +13,7 @@
 #include "common/fault_points.h"
 #include "common/folder_lock.h"
 #include "common/log.h"
+#include "common/memory_usage.h"
 #include "common/output_policy.h"
 #include "data/pair_stream.h"
 #include "lora/adapter_io.h"
@@ -190,6 +191,7 @@ class Trainer {
           const auto batch = build_group_batch(*session_.builder, examples);
           loss = forward_and_loss(*session_.model, batch, loss_).loss;
           samples_ += batch.answer_labels.size(0);
+          trace_memory("forward");
         } else {
           const auto examples = next_examples(cfg().train.batch_size);
           loss = forward_and_loss(*session_.model, session_.builder->build(examples), loss_).loss;
@@ -197,6 +199,7 @@ class Trainer {
         }
         loss = loss / static_cast<double>(cfg().train.grad_accum);
         loss.backward();
+        trace_memory("backward");
         loss_value += loss.item<double>();
       }
       if (!std::isfinite(loss_value)) {
@@ -205,14 +208,16 @@ class Trainer {
                                 loss_value, last_good.empty() ? "none" : last_good));
       }
       const double grad_norm = optimizer_->step();
+      trace_memory("optimizer step");
       ++step_;
       fault_point("training step done, before its log line");
       const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
       const double samples_per_s = static_cast<double>(samples_) / std::max(elapsed, 1e-9);  // prompts
       const double eta = elapsed / static_cast<double>(step_ - start_step) * static_cast<double>(total_steps_ - step_);
       if (step_ % std::max<int64_t>(1, cfg().train.log_every) == 0 || step_ == total_steps_) {
-        log_info("step {}/{} | loss {:.4f} | lr {:.2e} | grad {:.3f} | {:.1f} samples/s | ETA {}", step_,
-                 total_steps_, loss_value, optimizer_->lr(), grad_norm, samples_per_s, format_duration(eta));
+        log_info("step {}/{} | loss {:.4f} | lr {:.2e} | grad {:.3f} | {:.1f} samples/s | ETA {} | {}", step_,
+                 total_steps_, loss_value, optimizer_->lr(), grad_norm, samples_per_s, format_duration(eta),
+                 format_memory(memory_usage()));
       }
       log << nlohmann::json{{"step", step_}, {"loss", loss_value}, {"lr", optimizer_->lr()}, {"grad_norm", grad_norm},
                             {"samples_per_s", samples_per_s}, {"epoch", epoch_}}.dump()
@@ -227,6 +232,7 @@ class Trainer {
       if (eval_now || last) evaluate(log);
       if ((cfg().checkpoint.every_steps > 0 && step_ % cfg().checkpoint.every_steps == 0) || last) {
         save_checkpoint();
+        trace_memory("checkpoint");
       }
     }
     if (step_ == start_step) save_final_weights();  // resumed from the last step: nothing left to train
