@@ -1,5 +1,6 @@
 // motif score --run RUN | --model M --adapter A  (--image FILE | --demo FOLDER) --task T
 //             --motion M [--motion M ...] [--representation R] [--threshold T] [--json]
+//             [--no-shared-prefix]
 // P(1), logit("1") - logit("0") and the decision for each motion description of one input.
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -24,6 +25,7 @@ struct ScoreOptions {
   std::vector<std::string> motions;
   double threshold = 0.5;
   bool json = false;
+  bool shared_prefix = true;
 };
 
 }  // namespace
@@ -40,6 +42,8 @@ Action register_score(CLI::App& app) {
   cmd->add_option("--motion", o->motions, "motion description (repeat for several)")->required();
   auto* threshold = cmd->add_option("--threshold", o->threshold, "decide 1 when P(1) >= T (default: argmax)");
   cmd->add_flag("--json", o->json, "print JSON instead of a table");
+  cmd->add_flag("--shared-prefix,!--no-shared-prefix", o->shared_prefix,
+                "run the image and prompt prefix once for all motions (default; same scores within 1e-5)");
   return [det, in, o, threshold] {
     if (o->image.empty() && o->demo.empty()) throw ConfigError("score: give --image FILE or --demo FOLDER");
     if (threshold->count() > 0 && !(o->threshold >= 0.0 && o->threshold <= 1.0)) {
@@ -68,9 +72,11 @@ Action register_score(CLI::App& app) {
       ex.image = img;
       ex.task = o->task;
       ex.motion = m;
+      ex.demo_id = is_demo ? o->demo : o->image;  // one image: one group
       examples.push_back(std::move(ex));
     }
-    const auto scored = eval::score_examples(session.model, *session.builder, examples, in->batch_size);
+    const auto scored =
+        eval::score_examples(session.model, *session.builder, examples, in->batch_size, {}, o->shared_prefix);
 
     if (o->json) {
       nlohmann::json results = nlohmann::json::array();

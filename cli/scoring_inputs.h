@@ -20,7 +20,7 @@ namespace motif::cli {
 struct ScoringInputOptions {
   std::string representation;  // empty: the run's shards' (index.json), else traj
   int image_size = 0;          // 0: the run's shards' --image-size, else the model's image size
-  int64_t batch_size = 8;
+  int64_t batch_size = 16;
 };
 
 std::shared_ptr<ScoringInputOptions> add_scoring_input_options(CLI::App* cmd);

@@ -47,7 +47,7 @@ std::vector<Scored> score_group_batch(model::Llava& model, const train::BatchBui
 
 std::vector<Scored> score_examples(model::Llava& model, const train::BatchBuilder& builder,
                                    const std::vector<train::Example>& examples, int64_t batch_size,
-                                   const std::function<void(int64_t, int64_t)>& progress) {
+                                   const std::function<void(int64_t, int64_t)>& progress, bool shared_prefix) {
   MOTIF_CHECK(batch_size > 0, "batch size must be positive, got {}", batch_size);
   std::vector<Scored> out;
   out.reserve(examples.size());
@@ -55,7 +55,9 @@ std::vector<Scored> score_examples(model::Llava& model, const train::BatchBuilde
   for (int64_t from = 0; from < total; from += batch_size) {
     const std::vector<train::Example> chunk(examples.begin() + from,
                                      examples.begin() + std::min(total, from + batch_size));
-    const auto scored = score_batch(model, builder, builder.build(chunk));
+    const auto scored = shared_prefix
+                            ? score_group_batch(model, builder, train::build_group_batch(builder, train::group_by_demo(chunk)))
+                            : score_batch(model, builder, builder.build(chunk));
     out.insert(out.end(), scored.begin(), scored.end());
     if (progress) progress(static_cast<int64_t>(out.size()), total);
   }

@@ -30,9 +30,12 @@ std::vector<Scored> score_batch(model::Llava& model, const train::BatchBuilder& 
 std::vector<Scored> score_group_batch(model::Llava& model, const train::BatchBuilder& builder, const train::GroupBatch& batch);
 
 // Scores examples in batches of `batch_size` (labels are ignored); `progress` gets (done, total).
+// With shared_prefix, consecutive examples of one demo_id within a batch are one shared-prefix
+// group (their image and prompt prefix run once: the same scores within 1e-5, faster).
 std::vector<Scored> score_examples(model::Llava& model, const train::BatchBuilder& builder,
                                    const std::vector<train::Example>& examples, int64_t batch_size,
-                                   const std::function<void(int64_t, int64_t)>& progress = {});
+                                   const std::function<void(int64_t, int64_t)>& progress = {},
+                                   bool shared_prefix = false);
 
 // Scores every example of a shard split; `progress` is called with (done, total). With a feature
 // cache policy (train/feature_cache.h) the shards' cached vision features replace the tower. With

@@ -144,6 +144,26 @@ TEST(DetectorReadOut, ScoreBatchOnHfTinyMatchesGoldenLogits) {
   const auto via_examples = score_examples(session.model, *session.builder, {ex, ex, ex}, 2);
   ASSERT_EQ(via_examples.size(), 3u);
   for (const auto& s : via_examples) EXPECT_NEAR(s.p1, single[0].p1, 1e-6);
+
+  // 4. `motif score`'s shared prefix: one image, several motions as one group per batch — the
+  //    same scores as each motion on its own.
+  std::vector<train::Example> motions;
+  for (const char* motion : {"", " slowly", " twice, then stop"}) {
+    train::Example e = ex;
+    e.motion = ex.motion + motion;
+    e.demo_id = "one image";
+    motions.push_back(e);
+  }
+  const auto separate = score_examples(session.model, *session.builder, motions, 8);
+  for (const int64_t batch : {8, 2}) {
+    const auto grouped = score_examples(session.model, *session.builder, motions, batch, {}, /*shared_prefix=*/true);
+    ASSERT_EQ(grouped.size(), separate.size());
+    for (size_t i = 0; i < grouped.size(); ++i) {
+      EXPECT_NEAR(grouped[i].logit_diff, separate[i].logit_diff, 1e-5) << "motion " << i << ", batch " << batch;
+      EXPECT_NEAR(grouped[i].p1, separate[i].p1, 1e-5) << "motion " << i << ", batch " << batch;
+    }
+  }
+  EXPECT_GT(std::abs(separate[0].logit_diff - separate[2].logit_diff), 1e-4) << "the motions should score differently";
 }
 
 }  // namespace
