@@ -16,6 +16,9 @@ std::shared_ptr<DetectorOptions> add_detector_options(CLI::App* cmd) {
   cmd->add_option("--tokenizer", o->tokenizer, "SentencePiece tokenizer.model (with --model)");
   cmd->add_option("--system-prompt", o->system_prompt, "curious_user (MotIF) or curious_human");
   cmd->add_option("--question", o->question, "question template: motif or fixture");
+  cmd->add_option("--dtype", o->dtype,
+                  "with --model: frozen weights in memory, f32 (default) or bf16 (as a train.bf16 run scores; "
+                  "what a 7B model needs on 24 GB)");
   return o;
 }
 
@@ -34,6 +37,8 @@ train::Session open_detector(const DetectorOptions& o) {
   c.data.shards = "-";
   c.data.system_prompt = parse_enum(o.system_prompt, processor::kSystemPrompts, "--system-prompt");
   c.data.question = parse_enum(o.question, processor::kQuestionTemplates, "--question");
+  c.model.dtype = parse_enum(o.dtype, train::kWeightsDtypes, "--dtype");
+  c.train.bf16 = c.model.dtype == train::WeightsDtype::kBF16;  // bf16 weights compute as a bf16 run does
   c.lora.enabled = false;
   c.validate();
   auto s = train::open_session(c, o.adapter);

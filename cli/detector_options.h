@@ -13,7 +13,7 @@ namespace motif::cli {
 
 struct DetectorOptions {
   std::string run, model, adapter, config, tokenizer = "checkpoints/llama-tokenizer/tokenizer.model";
-  std::string system_prompt = "curious_user", question = "motif";
+  std::string system_prompt = "curious_user", question = "motif", dtype = "f32";
   bool best = false;
 };
 

@@ -28,6 +28,9 @@ using ::testing::HasSubstr;
 
 const char* kTask = "shake the bottle";
 const char* kMotion = "move up and down 3 times";
+// bf16 frozen weights against f32 on hf-tiny: logit differences near 1 moved by up to 0.025 (3 steps
+// of bf16 at that size, 2^-7 each) when measured; twice that is allowed.
+constexpr double kBf16LogitTolerance = 0.05;
 
 struct Result {
   int code = 0;
@@ -151,6 +154,20 @@ TEST_F(DetectorCli, ScorePrintsOneRowPerMotionAndJsonMatchesScoreBatch) {
   const auto t = parse_json(run(score_demo(w.demos[0], motion_args + " --json --threshold 0")));
   for (const auto& r : t.at("results")) EXPECT_EQ(r.at("decision"), 1);
   EXPECT_EQ(t.at("threshold"), 0.0);
+
+  // --dtype bf16 keeps the frozen weights in bf16 (how a 7B model fits): the same scores within
+  // bf16's rounding, not the f32 bits; another dtype is refused by name.
+  const auto b = parse_json(run(score_demo(w.demos[0], motion_args + " --json --dtype bf16")));
+  bool any_different = false;
+  for (size_t i = 0; i < motions.size(); ++i) {
+    const double f32 = j["results"][i]["logit_diff"].get<double>(), bf16 = b["results"][i]["logit_diff"].get<double>();
+    EXPECT_NEAR(bf16, f32, kBf16LogitTolerance) << motions[i];
+    any_different |= bf16 != f32;
+  }
+  EXPECT_TRUE(any_different) << "--dtype bf16 did not reach the model";
+  const auto bad = run(score_demo(w.demos[0], motion_args + " --dtype f16"));
+  EXPECT_NE(bad.code, 0);
+  EXPECT_THAT(bad.err, HasSubstr("--dtype"));
 }
 
 TEST_F(DetectorCli, ImageOfTheRenderedDemoScoresLikeTheDemo) {
