@@ -355,7 +355,7 @@ std::vector<BenchResult> run_bench(const BenchConfig& bench_config, const BenchO
   const double bf16 = bf16_peak.gflops;
 
   std::optional<Bf16Deviation> deviation;
-  if (config.train.bf16) {
+  if (config.train.bf16 && opt.bf16_deviation) {
     log_info("bench: bf16 against fp32 on the first step's inputs");
     deviation = measure_bf16_deviation(bench_config, opt);
   }

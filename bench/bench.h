@@ -34,6 +34,8 @@ struct BenchOptions {
                                         // (kernels/fused_or_reference.h), interleaved: the fused kernels' gain
   std::vector<std::string> without_kernels;  // also run every variant with just this kernel on
                                              // its reference (kernels/fused_or_reference.h names), interleaved
+  bool bf16_deviation = true;  // with train.bf16: also one fp32 step on the same weights (at 7B an
+                               // fp32 copy, 26 GiB, does not fit in 24 GB: --no-bf16-deviation)
 };
 
 struct PhaseSeconds {

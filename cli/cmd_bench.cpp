@@ -1,6 +1,6 @@
 // motif bench --config FILE [--mode train|score|train,score] [--with-unshared] [--with-reference-kernels]
 //             [--without-kernel NAME ...] [--group K]
-//             [--no-share] [--steps N] [--shards DIR] [--profile]
+//             [--no-share] [--steps N] [--shards DIR] [--profile] [--no-bf16-deviation]
 //             [--set k=v ...]
 // Times training or scoring steps at a bench config's shapes against this run's GEMM peak.
 #include <cstdio>
@@ -41,6 +41,8 @@ Action register_bench(CLI::App& app) {
   cmd->add_option("--without-kernel", a->options.without_kernels,
                   "also run every variant with this one kernel on its plain ATen composition, interleaved "
                   "(its gain alone; repeatable): " + fmt::format("{}", fmt::join(kernel_names(), ", ")));
+  cmd->add_flag("!--no-bf16-deviation", a->options.bf16_deviation,
+                "with train.bf16, skip the fp32 step on the same weights (it needs an fp32 copy of the model)");
   cmd->add_option("--set", a->sets, "override a key: --set train.bf16=true (repeatable)");
   return [a] {
     const auto config = bench::load_bench_config(a->config, a->sets);
