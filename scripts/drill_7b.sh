@@ -2,7 +2,8 @@
 # The full-size drill (docs/drill-7b.md): every command on a LLaVA-1.5-7B-sized checkpoint that
 # `motif init` writes (no real weights needed), measured phase by phase — seconds and peak RSS.
 #   init (llava-hf, bf16, 5 GB shards) → inspect → convert → synth + build-shards (336 px, 10
-#   negatives) → train 2 steps of one demo group with the MotIF recipe, uninterrupted → the same
+#   negatives from the whole pool, so every group is 1 positive + 10 negatives) → cache-features
+#   (the frozen tower once per image) → train 2 steps of one demo group with the MotIF recipe, uninterrupted → the same
 #   run killed with SIGKILL during step 2 and resumed → the two adapters byte-identical → score one
 #   demo's 11 descriptions → merge (bf16) → score with the merged checkpoint, P(1) within the
 #   tolerance of the unmerged scores → bench train,score at full size (GFLOP/s, % of the GEMM peak).
@@ -15,6 +16,9 @@
 #   MOTIF_DRILL_IMAGE_SIZE side of the rendered demos (default 336)
 #   MOTIF_DRILL_KILL     timed (default) or step (see the kill below)
 #   MOTIF_DRILL_BENCH    0 skips the bench phase
+#   MOTIF_DRILL_FROM     start at this phase of an earlier drill in DIR (init inspect convert data
+#                        features train kill resume score merge score-merged bench), keeping its
+#                        earlier rows
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -34,17 +38,32 @@ command -v /usr/bin/time >/dev/null 2>&1 || {
 M="$ROOT/build/cli/motif"
 mkdir -p "$DIR"
 LOG="$DIR/drill.log"
-: >"$LOG"
-ROWS=()
+ROWS="$DIR/.rows"  # one table row per phase run, kept for a later MOTIF_DRILL_FROM
+PHASES=(init inspect convert data features train kill resume score merge score-merged bench)
+FROM=${MOTIF_DRILL_FROM:-init}
+printf '%s\n' "${PHASES[@]}" | grep -q -x -F "$FROM" || {
+  echo "drill: MOTIF_DRILL_FROM=$FROM is not a phase (${PHASES[*]})" >&2; exit 2; }
+if [ "$FROM" = init ]; then
+  : >"$LOG"; : >"$ROWS"
+else
+  [ -f "$ROWS" ] || { echo "drill: $DIR holds no earlier drill to continue" >&2; exit 2; }
+  # Keep the rows of the phases before FROM.
+  keep=$(printf '%s\n' "${PHASES[@]}" | sed "/^$FROM\$/,\$d")
+  grep -F -f <(printf '| %s |\n' $keep) "$ROWS" >"$ROWS.kept" || true
+  mv "$ROWS.kept" "$ROWS"
+fi
+STARTED=0
+# due KEY: true once the drill has reached FROM (every phase from there on runs).
+due() { [ "$1" = "$FROM" ] && STARTED=1; [ "$STARTED" = 1 ]; }
 
-# phase NAME COMMAND...: runs it under GNU time, logging to drill.log; records seconds and peak RSS.
+# phase KEY NAME COMMAND...: runs it under GNU time, logging to drill.log; records seconds and peak RSS.
 phase() {
-  local name=$1; shift
+  local key=$1 name=$2; shift 2
   echo "drill: $name: $*" | tee -a "$LOG" >&2
   /usr/bin/time -f "%e %M" -o "$DIR/.time" "$@" >>"$LOG" 2>&1 || {
     echo "drill: $name failed; see $LOG" >&2; tail -5 "$LOG" >&2; exit 1; }
   read -r seconds kib <"$DIR/.time"
-  ROWS+=("$(printf '| %s | %s | %.2f |' "$name" "$seconds" "$(echo "$kib" | awk '{print $1 / 1048576}')")")
+  printf '| %s | %s | %s | %.2f |\n' "$key" "$name" "$seconds" "$(echo "$kib" | awk '{print $1 / 1048576}')" >>"$ROWS"
 }
 
 # The MotIF recipe, 2 steps of one demo group (1 positive + 10 negatives), a checkpoint after each.
@@ -53,38 +72,54 @@ TRAIN=("$M" train --config configs/motif-llava-1.5-7b.yaml --set model.weights="
   --set train.batch_size=1 --set train.max_steps=2 --set checkpoint.every_steps=1 --set eval.enabled=false
   --set train.log_every=1)
 
-rm -rf "$DIR/hf" "$DIR/ckpt" "$DIR/synth" "$DIR/shards" "$DIR/run-ref" "$DIR/run" "$DIR/merged"
-phase init "$M" init --config "$CONFIG" --out "$DIR/hf" --dtype bf16 --seed 0
-phase inspect "$M" inspect "$DIR/hf"
-grep -E "^total" "$LOG" | tail -1 >&2
-phase convert "$M" convert --in "$DIR/hf" --out "$DIR/ckpt" --dtype bf16
-phase data bash -c "'$M' synth --out '$DIR/synth' --human 12 --robot 12 --seed 1 --frame-size $IMAGE_SIZE && \
-  '$M' build-shards --manifest '$DIR/synth/manifest.json' --root '$DIR/synth' --out '$DIR/shards' \
-  --negatives 10 --image-size $IMAGE_SIZE"
-MOTIF_FAULT_TRACE=1 phase "train 2 steps" "${TRAIN[@]}" --out "$DIR/run-ref"
+if due init; then
+  rm -rf "$DIR/hf" "$DIR/ckpt" "$DIR/synth" "$DIR/shards" "$DIR/run-ref" "$DIR/run" "$DIR/merged"
+  phase init init "$M" init --config "$CONFIG" --out "$DIR/hf" --dtype bf16 --seed 0
+fi
+if due inspect; then
+  phase inspect inspect "$M" inspect "$DIR/hf"
+  grep -E "^total" "$LOG" | tail -1 >&2
+fi
+due convert && phase convert convert "$M" convert --in "$DIR/hf" --out "$DIR/ckpt" --dtype bf16 --force
+if due data; then
+  phase data data bash -c "'$M' synth --out '$DIR/synth' --human 12 --robot 12 --seed 1 --frame-size $IMAGE_SIZE \
+    --force && '$M' build-shards --manifest '$DIR/synth/manifest.json' --root '$DIR/synth' --out '$DIR/shards' \
+    --negatives 10 --negative-pool all --image-size $IMAGE_SIZE --force"
+fi
+# The frozen tower's features, once per image (docs/training.md#feature-cache-motif-cache-features):
+# the runs below use them (data.use_feature_cache auto), so training never runs or maps the tower.
+due features && phase features cache-features "$M" cache-features --shards "$DIR/shards" \
+  --config configs/motif-llava-1.5-7b.yaml --set model.weights="$DIR/ckpt" --set tokenizer="$TOKENIZER"
+if due train; then
+  rm -rf "$DIR/run-ref"
+  MOTIF_FAULT_TRACE=1 phase train "train 2 steps" "${TRAIN[@]}" --out "$DIR/run-ref"
+fi
 
 # The same run, killed with SIGKILL during step 2, then resumed. timed (default): a third of step
 # 1's time after step 1's checkpoint is complete; step: at the fault point after step 2's compute,
 # before anything of it is written (MOTIF_KILL_AT, for models whose steps are too quick to time).
-echo "drill: train, killed during step 2 (${MOTIF_DRILL_KILL:-timed})" | tee -a "$LOG" >&2
-if [ "${MOTIF_DRILL_KILL:-timed}" = step ]; then
-  point=$(grep -o 'fault point [0-9]*: training step done' "$LOG" | sed -n 2p | grep -o '[0-9]*' | head -1)
-  MOTIF_KILL_AT=$point "${TRAIN[@]}" --out "$DIR/run" >>"$LOG" 2>&1 && {
-    echo "drill: the run was not killed at fault point $point" >&2; exit 1; } || true
-else
-  start=$(date +%s.%N)
-  "${TRAIN[@]}" --out "$DIR/run" >>"$LOG" 2>&1 &
-  pid=$!
-  while [ ! -f "$DIR/run/checkpoints/step-0000001/.motif-output" ]; do
-    kill -0 $pid 2>/dev/null || { echo "drill: train ended before its first checkpoint; see $LOG" >&2; exit 1; }
-    sleep 0.5
-  done
-  sleep "$(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN {print (b - a) / 3}')"  # a third into step 2
-  kill -9 $pid 2>/dev/null && wait $pid 2>/dev/null || true
+if due kill; then
+  rm -rf "$DIR/run"
+  echo "drill: train, killed during step 2 (${MOTIF_DRILL_KILL:-timed})" | tee -a "$LOG" >&2
+  if [ "${MOTIF_DRILL_KILL:-timed}" = step ]; then
+    point=$(grep -o 'fault point [0-9]*: training step done' "$LOG" | sed -n 2p | grep -o '[0-9]*' | head -1)
+    MOTIF_KILL_AT=$point "${TRAIN[@]}" --out "$DIR/run" >>"$LOG" 2>&1 && {
+      echo "drill: the run was not killed at fault point $point" >&2; exit 1; } || true
+  else
+    start=$(date +%s.%N)
+    "${TRAIN[@]}" --out "$DIR/run" >>"$LOG" 2>&1 &
+    pid=$!
+    while [ ! -f "$DIR/run/checkpoints/step-0000001/.motif-output" ]; do
+      kill -0 $pid 2>/dev/null || { echo "drill: train ended before its first checkpoint; see $LOG" >&2; exit 1; }
+      sleep 0.5
+    done
+    sleep "$(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN {print (b - a) / 3}')"  # a third into step 2
+    kill -9 $pid 2>/dev/null && wait $pid 2>/dev/null || true
+  fi
+  [ ! -f "$DIR/run/adapter/adapter_model.safetensors" ] || {
+    echo "drill: the kill came after step 2 ended (MOTIF_DRILL_KILL=step kills at a fault point)" >&2; exit 1; }
 fi
-[ ! -f "$DIR/run/adapter/adapter_model.safetensors" ] || {
-  echo "drill: the kill came after step 2 ended (MOTIF_DRILL_KILL=step kills at a fault point)" >&2; exit 1; }
-phase "train --resume" "$M" train --resume "$DIR/run"
+due resume && phase resume "train --resume" "$M" train --resume "$DIR/run"
 cmp "$DIR/run/adapter/adapter_model.safetensors" "$DIR/run-ref/adapter/adapter_model.safetensors"
 echo "drill: resumed adapter is byte-identical to the uninterrupted run's" | tee -a "$LOG" >&2
 
@@ -97,18 +132,43 @@ mapfile -t MOTIONS < <(echo "$OWN"; grep -o '"motion": *"[^"]*"' "$DIR/synth/man
 [ ${#MOTIONS[@]} = 11 ] || { echo "drill: the synthetic data has fewer than 11 distinct motions" >&2; exit 1; }
 MOTION_ARGS=()
 for m in "${MOTIONS[@]}"; do MOTION_ARGS+=(--motion "$m"); done
-phase "score 11" "$M" score --run "$DIR/run" --demo "$DEMO" --task "$TASK" "${MOTION_ARGS[@]}"
-grep -E '^\| ' "$LOG" | grep -v -E '^\| (motion|---)' | tail -${#MOTIONS[@]} | awk -F'|' '{print $3}' >"$DIR/p1_adapter.txt"
-phase merge "$M" merge --model "$DIR/ckpt" --adapter "$DIR/run/adapter" --out "$DIR/merged" --dtype bf16
-phase "score 11, merged" "$M" score --model "$DIR/merged" --tokenizer "$TOKENIZER" --demo "$DEMO" \
-  --system-prompt curious_user --question motif --task "$TASK" "${MOTION_ARGS[@]}" --image-size "$IMAGE_SIZE"
-grep -E '^\| ' "$LOG" | grep -v -E '^\| (motion|---)' | tail -${#MOTIONS[@]} | awk -F'|' '{print $3}' >"$DIR/p1_merged.txt"
-MAX_DIFF=$(paste "$DIR/p1_adapter.txt" "$DIR/p1_merged.txt" | awk '{d = $1 - $2; if (d < 0) d = -d; if (d > m) m = d} END {printf "%.4f", m}')
-echo "drill: merged vs unmerged P(1): max |difference| $MAX_DIFF (tolerance $TOLERANCE)" | tee -a "$LOG" >&2
+# scores FILE: "P(1) logit-difference" of each motion of the last score table in the log.
+scores() { grep -E '^\| ' "$LOG" | grep -v -E '^\| (motion|---)' | tail -${#MOTIONS[@]} | awk -F'|' '{print $3, $4}' >"$1"; }
+if due score; then
+  phase score "score 11" "$M" score --run "$DIR/run" --demo "$DEMO" --task "$TASK" "${MOTION_ARGS[@]}"
+  scores "$DIR/scores_adapter.txt"
+fi
+due merge && phase merge merge "$M" merge --model "$DIR/ckpt" --adapter "$DIR/run/adapter" --out "$DIR/merged" \
+  --dtype bf16 --force
+if due score-merged; then
+  phase score-merged "score 11, merged" "$M" score --model "$DIR/merged" --tokenizer "$TOKENIZER" --demo "$DEMO" \
+    --system-prompt curious_user --question motif --task "$TASK" "${MOTION_ARGS[@]}" --image-size "$IMAGE_SIZE" \
+    --dtype bf16
+  scores "$DIR/scores_merged.txt"
+fi
+# max_difference COLUMN: the largest |unmerged − merged| of that column (1 P(1), 2 logit difference).
+max_difference() {
+  paste -d' ' "$DIR/scores_adapter.txt" "$DIR/scores_merged.txt" |
+    awk -v c="$1" '{d = $c - $(c + 2); if (d < 0) d = -d; if (d > m) m = d} END {printf "%.4f", m}'
+}
+MAX_DIFF=$(max_difference 1)
+MAX_LOGIT_DIFF=$(max_difference 2)
+# The logit difference is reported, not bounded: a bf16 merge rounds W + scaling·B·A once, and an
+# update below half a bf16 step of W (two steps of training) is rounded away (docs/drill-7b.md).
+echo "drill: merged vs unmerged: max |ΔP(1)| $MAX_DIFF (tolerance $TOLERANCE), max |Δ logit difference| \
+$MAX_LOGIT_DIFF" | tee -a "$LOG" >&2
 
-if [ "${MOTIF_DRILL_BENCH:-1}" != 0 ]; then
-  phase "bench train,score" "$M" bench --config configs/bench/7b-4layers.yaml --mode train,score --steps 1 \
-    --set model.config="$CONFIG"
+# Speed at the full shape, on the drill's own checkpoint (mapped bf16): one run per mode, so each
+# holds one model; the fp32 deviation step is skipped (an fp32 copy of 7B does not fit).
+if [ "${MOTIF_DRILL_BENCH:-1}" != 0 ] && due bench; then
+  : >"$DIR/bench.txt"
+  for mode in train score; do
+    before=$(wc -l <"$LOG")
+    phase bench "bench $mode" "$M" bench --config configs/bench/7b-4layers.yaml --mode $mode --steps 1 \
+      --no-bf16-deviation --set model.weights="$DIR/ckpt" --set model.config="$DIR/ckpt/config.json" \
+      --set model.dtype=bf16
+    tail -n +$((before + 1)) "$LOG" | grep -v -E '^(info|warning):' >>"$DIR/bench.txt"
+  done
 fi
 
 {
@@ -117,8 +177,12 @@ fi
   echo
   echo "| phase | seconds | peak RSS (GiB) |"
   echo "|---|---:|---:|"
-  printf '%s\n' "${ROWS[@]}"
+  cut -d'|' -f3- "$ROWS" | sed 's/^/|/'
   echo
-  echo "resume after SIGKILL in step 2: adapter byte-identical; merged vs unmerged P(1): max |Δ| $MAX_DIFF (tolerance $TOLERANCE)"
+  # The bench's speed lines: GFLOP/s and % of the GEMM peak measured in the same run.
+  if [ -f "$DIR/bench.txt" ]; then grep -E 'peak|achieved|samples/s|^motif bench' "$DIR/bench.txt" | sed 's/^/    /'; echo; fi
+  echo "resume after SIGKILL in step 2: adapter byte-identical; merged vs unmerged: max |ΔP(1)| $MAX_DIFF" \
+    "(tolerance $TOLERANCE), max |Δ logit difference| $MAX_LOGIT_DIFF"
 } | tee "$DIR/drill.md"
-awk -v d="$MAX_DIFF" -v t="$TOLERANCE" 'BEGIN {exit !(d <= t)}' || { echo "drill: merged scores outside the tolerance" >&2; exit 1; }
+awk -v d="$MAX_DIFF" -v t="$TOLERANCE" 'BEGIN {exit !(d <= t)}' ||
+  { echo "drill: merged scores outside the tolerance" >&2; exit 1; }
