@@ -27,6 +27,8 @@ namespace fs = std::filesystem;
 bool contains(const std::string& s, const char* part) { return s.find(part) != std::string::npos; }
 // LayerNorm and RMSNorm tensors ("norm" also matches CLIP's "pre_layrnorm").
 bool is_norm(const std::string& name) { return contains(name, "norm"); }
+// config.json's "torch_dtype" for the stored dtype.
+const char* torch_dtype_name(c10::ScalarType dtype) { return dtype == at::kBFloat16 ? "bfloat16" : "float32"; }
 
 // HF's sharding: in order, a tensor that would overflow a non-empty shard starts the next one.
 std::vector<std::vector<TensorSpec>> plan_shards(const std::vector<TensorSpec>& tensors, uint64_t shard_bytes) {
@@ -48,7 +50,7 @@ std::string config_json(const model::LlavaConfig& config, c10::ScalarType dtype)
   auto j = nlohmann::ordered_json::parse(model::to_hf_config_json(config));
   // Keys llava-hf's config.json carries beside the ones motif reads.
   j["tie_word_embeddings"] = false;
-  j["torch_dtype"] = dtype == at::kBFloat16 ? "bfloat16" : "float32";
+  j["torch_dtype"] = torch_dtype_name(dtype);
   j["vocab_size"] = config.text.vocab_size;
   return j.dump(2) + "\n";
 }
@@ -66,7 +68,7 @@ std::string original_config_json(const model::LlavaConfig& config, c10::ScalarTy
   j["eos_token_id"] = 2;
   j["pad_token_id"] = 0;
   j["tie_word_embeddings"] = false;
-  j["torch_dtype"] = dtype == at::kBFloat16 ? "bfloat16" : "float32";
+  j["torch_dtype"] = torch_dtype_name(dtype);
   const auto& v = config.vision;
   const bool clip_l_336 = v.hidden_size == 1024 && v.num_hidden_layers == 24 && v.image_size == 336 && v.patch_size == 14;
   j["mm_vision_tower"] = clip_l_336 ? "openai/clip-vit-large-patch14-336" : std::string(kSeparateVisionFile);
@@ -90,13 +92,12 @@ std::string clip_config_json(const model::LlavaConfig& config) {
   return j.dump(2) + "\n";
 }
 
-// A file of the checkpoint: its name under DIR and its tensors (as written, with the canonical
-// name each one's values are drawn for).
+// A file of the checkpoint: its name under DIR and its tensors (as written).
 struct PlannedFile {
   std::string name;
   std::vector<TensorSpec> tensors;
-  std::map<std::string, std::string> canonical;  // written name → canonical name
 };
+
 
 }  // namespace
 
@@ -163,28 +164,21 @@ RandomCheckpointSummary write_random_checkpoint(const model::LlavaConfig& reques
   config.validate();
   // The LLM + projector are sharded; the original layout's tower goes to its own CLIP file.
   std::vector<TensorSpec> sharded;
-  PlannedFile vision{kSeparateVisionFile, {}, {}};
-  std::map<std::string, std::string> canonical;
+  PlannedFile vision{kSeparateVisionFile, {}};
+  std::map<std::string, std::string> canonical;  // written name → the canonical name its values are drawn for
   for (auto& t : release_tensors(config)) {
     const bool tower = starts_with(t.name, "vision_tower.");
     std::string written = t.name;
     if (original) written = tower ? t.name.substr(std::string("vision_tower.").size()) : original_llava_name(t.name);
-    TensorSpec spec{written, options.dtype, std::move(t.shape)};
-    if (original && tower) {
-      vision.canonical[written] = t.name;
-      vision.tensors.push_back(std::move(spec));
-    } else {
-      canonical[written] = t.name;
-      sharded.push_back(std::move(spec));
-    }
+    canonical[written] = t.name;
+    (original && tower ? vision.tensors : sharded).push_back({written, options.dtype, std::move(t.shape)});
   }
   const auto shards = plan_shards(sharded, options.shard_bytes);
   std::vector<PlannedFile> files;
   for (size_t s = 0; s < shards.size(); ++s) {
     PlannedFile f{shards.size() == 1 ? std::string("model.safetensors")
                                      : fmt::format("model-{:05d}-of-{:05d}.safetensors", s + 1, shards.size()),
-                  shards[s], {}};
-    for (const auto& t : f.tensors) f.canonical[t.name] = canonical.at(t.name);
+                  shards[s]};
     files.push_back(std::move(f));
   }
   if (original) files.push_back(std::move(vision));
@@ -216,7 +210,7 @@ RandomCheckpointSummary write_random_checkpoint(const model::LlavaConfig& reques
       write_safetensors_streaming(
           tmp + "/" + f.name, f.tensors,
           [&](const TensorSpec& spec) {
-            return init_tensor({f.canonical.at(spec.name), spec.shape}, config, options.seed, options.dtype);
+            return init_tensor({canonical.at(spec.name), spec.shape}, config, options.seed, options.dtype);
           },
           {{"producer", "motif init"}, {"seed", std::to_string(options.seed)}});
       for (const auto& t : f.tensors) written += tensor_bytes(t);

@@ -3,29 +3,14 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
-#include <fstream>
-#include <string>
-
+#include "common/memory_usage.h"
 #include "tests/support/test_support.h"
 #include "weights/safetensors.h"
 
 namespace motif::weights {
 namespace {
 
-// The process's file-backed resident pages (/proc/self/status RssFile), in KiB.
-int64_t rss_file_kib() {
-  std::ifstream status("/proc/self/status");
-  std::string key;
-  while (status >> key) {
-    if (key == "RssFile:") {
-      int64_t kib = 0;
-      status >> kib;
-      return kib;
-    }
-    status.ignore(1 << 20, '\n');
-  }
-  return -1;
-}
+int64_t rss_file_kib() { return memory_usage().file_kib; }
 
 TEST(MappedPages, WrittenTensorsPagesGoBackAndTheValuesStay) {
   const auto path = test::temp_dir("mapped_pages") + "/w.safetensors";
