@@ -46,10 +46,11 @@ double TrainingOptimizer::step() {
       optim_.max_grad_norm > 0 ? torch::nn::utils::clip_grad_norm_(tensors_, optim_.max_grad_norm) : 0.0;
   adamw_->step();
   // Gradients are dropped, not zeroed (PyTorch's zero_grad(set_to_none=True)): the next backward
-  // allocates them while it frees activations, so the forward pass never holds both, and the
-  // allocator's free pages go back (common/allocator.h). At 7B: 1.3 GB of fp32 gradients.
+  // allocates them while it frees activations, so the forward pass never holds both (at 7B: 1.3 GB
+  // of fp32 gradients). A free pool of 1 GiB or more goes back to the system (common/allocator.h):
+  // a 7B step frees ~3 GiB; a small model's step keeps its pages and its speed.
   for (auto& t : tensors_) t.mutable_grad().reset();
-  release_free_memory();
+  release_free_memory(size_t{1} << 30);
   return norm;
 }
 

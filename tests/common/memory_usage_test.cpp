@@ -5,6 +5,8 @@
 #include <cstring>
 #include <memory>
 
+#include "common/allocator.h"
+
 namespace motif {
 namespace {
 
@@ -25,6 +27,13 @@ TEST(MemoryUsage, CountsTouchedHeapPagesAndThePeak) {
 TEST(MemoryUsage, FormatsGiBWithHeapAndMapped) {
   const MemoryUsage u{3 * 1024 * 1024, 1024 * 1024, 2 * 1024 * 1024, 4 * 1024 * 1024};
   EXPECT_EQ(format_memory(u), "RSS 3.00 GiB (heap 1.00 + mapped 2.00), peak 4.00 GiB");
+}
+
+// The allocator's free pool goes back only when it is at least the asked size (a small model's
+// step keeps its pages).
+TEST(Allocator, ReleasesOnlyAFreePoolOfTheAskedSize) {
+  EXPECT_FALSE(release_free_memory(allocator_free_bytes() + (size_t{1} << 40)));
+  EXPECT_TRUE(release_free_memory(0));
 }
 
 }  // namespace
