@@ -6,6 +6,7 @@
 
 #include "common/error.h"
 #include "kernels/blas_threads.h"
+#include "kernels/dropout.h"
 #include "kernels/fp32_gemm.h"
 #include "kernels/fused_or_reference.h"
 
@@ -75,9 +76,8 @@ void LoraDelta::set_training(bool on) {
 }
 
 at::Tensor LoraDelta::branch_input(const at::Tensor& x) const {
-  auto h = x.to(at::kFloat);
-  if (dropout_ > 0.0 && is_training()) h = at::dropout(h, dropout_, /*train=*/true);
-  return h;
+  if (dropout_ > 0.0 && is_training()) return kernels::counter_dropout(x, dropout_, kernels::draw_dropout_key());
+  return x.to(at::kFloat);
 }
 
 at::Tensor LoraDelta::forward(const at::Tensor& x) {

@@ -2,7 +2,9 @@
 // spec §7.2): delta(x) = scaling · B(A(dropout(x))), A = lora_A.weight [r, in],
 // B = lora_B.weight [out, r]. A and B are fp32 master weights whatever the base dtype: x is cast
 // to fp32 for the branch and the result cast back to x's dtype. Dropout only in training mode
-// (the lora_A module's is_training()), only on the branch input.
+// (the lora_A module's is_training()), only on the branch input; the mask is kernels/dropout.h's
+// counter-based one (a key drawn from ATen's generator per call), not at::dropout's Bernoulli
+// stream, so masks differ from PyTorch's draw for draw while the distribution is the same.
 #pragma once
 
 #include <cstdint>

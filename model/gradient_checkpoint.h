@@ -1,6 +1,8 @@
 // Activation checkpointing (reentrant, like torch.utils.checkpoint with use_reentrant=True):
 // forward runs `fn` without recording a graph; backward recomputes it with grad enabled and
-// back-propagates, accumulating parameter gradients (LoRA, projector) as usual.
+// back-propagates, accumulating parameter gradients (LoRA, projector) as usual. The recompute sees
+// the default CPU generator's state as the forward saw it (preserve_rng_state=True), so dropout
+// masks — and so the gradients — are the forward's; the generator continues where it was after.
 #pragma once
 
 #include <ATen/core/Tensor.h>
