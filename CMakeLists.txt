@@ -61,6 +61,7 @@ add_subdirectory(weights)    # weight I/O and checkpoints
 add_subdirectory(lora)       # PEFT-exact LoRA
 add_subdirectory(processor)  # tokenizer, prompt, image preprocessing
 add_subdirectory(data)       # dataset pipeline: manifests, representations, shards, streams
+add_subdirectory(distributed)  # process groups (c10d Gloo), the torchrun-style launcher
 add_subdirectory(train)      # the training loop
 add_subdirectory(eval)       # metrics, reports, plots, the detector read-out, evaluation
 add_subdirectory(sweep)      # ablation sweeps

@@ -20,6 +20,7 @@
 #include "model/attention.h"
 #include "model/shared_prefix.h"
 #include "train/feature_cache.h"
+#include "train/data_parallel.h"
 #include "train/optimizer.h"
 #include "train/session.h"
 #include "train/step.h"
@@ -232,6 +233,13 @@ class VariantRunner {
     r.flops = count_step_flops(mc, sh);
     r.cached_features = maker_->cached_features();
     if (r.cached_features) r.flops.vision = 0;  // the tower does not run
+    if (train_ && opt.world != nullptr) {
+      std::vector<at::Tensor> parameters;
+      for (auto& [name, t] : session_.trainable) parameters.push_back(t);
+      averager_ = std::make_unique<train::GradientAverager>(*opt.world, std::move(parameters));
+      r.world_size = opt.world->size();
+      r.all_reduce_bytes = averager_->bytes_per_step();
+    }
   }
 
   PhaseSeconds step(StepProbe* probe = nullptr) {
@@ -266,6 +274,10 @@ class VariantRunner {
           probe->grads.push_back(param.grad().defined() ? param.grad().detach().clone() : at::zeros_like(param));
         }
       }
+      if (averager_) {
+        averager_->average(loss_value);
+        p.all_reduce = averager_->last_seconds();
+      }
       t = Clock::now();
       optimizer_->step();
       p.optimizer = seconds_since(t);
@@ -283,6 +295,7 @@ class VariantRunner {
   std::unique_ptr<train::TrainingOptimizer> optimizer_;
   train::LossSettings loss_;
   std::unique_ptr<InputMaker> maker_;
+  std::unique_ptr<train::GradientAverager> averager_;  // data-parallel training only
   BenchResult result_;
 };
 
@@ -294,6 +307,7 @@ Bf16Deviation measure_bf16_deviation(const BenchConfig& config, const BenchOptio
   fp32.run.train.bf16 = false;
   BenchOptions opt = options;
   opt.shards.clear();
+  opt.world = nullptr;  // one process's two precisions
   VariantRunner bf16_run(config, opt, "train", opt.share), fp32_run(fp32, opt, "train", opt.share);
   // LoRA dropout draws its masks from the global generator: the same seed before each step gives
   // both runs the same masks, so the difference is the precision's alone.
@@ -355,7 +369,7 @@ std::vector<BenchResult> run_bench(const BenchConfig& bench_config, const BenchO
   const double bf16 = bf16_peak.gflops;
 
   std::optional<Bf16Deviation> deviation;
-  if (config.train.bf16 && opt.bf16_deviation) {
+  if (config.train.bf16 && opt.bf16_deviation && opt.world == nullptr) {
     log_info("bench: bf16 against fp32 on the first step's inputs");
     deviation = measure_bf16_deviation(bench_config, opt);
   }
@@ -387,7 +401,7 @@ std::vector<BenchResult> run_bench(const BenchConfig& bench_config, const BenchO
       if (step < b.warmup) continue;
       auto& total = totals[v];
       total.data += p.data, total.vision += p.vision, total.forward += p.forward;
-      total.backward += p.backward, total.optimizer += p.optimizer;
+      total.backward += p.backward, total.all_reduce += p.all_reduce, total.optimizer += p.optimizer;
       const int64_t done = step - b.warmup + 1;
       const auto& r = runners[v]->result();
       log_info("bench step {}/{} ({} {}{}): {:.3f} s ({:.2f} samples/s so far)", done, steps, r.mode, r.layout,
@@ -415,14 +429,16 @@ std::vector<BenchResult> run_bench(const BenchConfig& bench_config, const BenchO
     r.gemm_bf16_kernel_gflops = bf16_peak.onednn_gflops;
     r.native_bf16 = native_bf16_gemm();
     r.steps = steps;
-    r.seconds = {total.data / n, total.vision / n, total.forward / n, total.backward / n, total.optimizer / n};
+    r.seconds = {total.data / n,     total.vision / n,     total.forward / n,
+                 total.backward / n, total.all_reduce / n, total.optimizer / n};
     const double step_s = r.seconds.total();
-    r.samples_per_s = static_cast<double>(r.prompts_per_step) / step_s;
-    r.tokens_per_s = static_cast<double>(r.tokens_per_step) / step_s;
-    r.achieved_gflops = r.flops.total() / step_s / 1e9;
-    r.peak_between_steps = peak_between;
-    r.peak_between_min = *std::min_element(round_peaks.begin(), round_peaks.end());
-    r.peak_between_max = *std::max_element(round_peaks.begin(), round_peaks.end());
+    const double world = static_cast<double>(r.world_size);  // every rank steps as rank 0 does
+    r.samples_per_s = world * static_cast<double>(r.prompts_per_step) / step_s;
+    r.tokens_per_s = world * static_cast<double>(r.tokens_per_step) / step_s;
+    r.achieved_gflops = world * r.flops.total() / step_s / 1e9;
+    r.peak_between_steps = world * peak_between;
+    r.peak_between_min = world * *std::min_element(round_peaks.begin(), round_peaks.end());
+    r.peak_between_max = world * *std::max_element(round_peaks.begin(), round_peaks.end());
     r.peak_fraction = r.achieved_gflops / peak_between;
     r.peak_rss_mb = peak_rss_mb();
     r.bf16_deviation = deviation;
@@ -471,6 +487,14 @@ std::string bench_report(const BenchResult& r) {
   line(fmt::format("| achieved | {:.1f} GFLOP/s = {:.1f}% of the {} peak |", r.achieved_gflops,
                    100 * r.peak_fraction, r.precision));
   line(fmt::format("| peak RSS | {} MB |", r.peak_rss_mb));
+  if (r.world_size > 1) {
+    line(fmt::format("| data-parallel | {} ranks; all-reduce {:.2f} MB of fp32 gradients per step in {:.4f} s "
+                     "({:.1f}% of the step, {:.0f} MB/s); rates are the world's, the peak rank 0's × {} |",
+                     r.world_size, static_cast<double>(r.all_reduce_bytes) / 1e6, r.seconds.all_reduce,
+                     100 * r.seconds.all_reduce / std::max(r.seconds.total(), 1e-12),
+                     static_cast<double>(r.all_reduce_bytes) / 1e6 / std::max(r.seconds.all_reduce, 1e-12),
+                     r.world_size));
+  }
   line("");
   line("| phase | s/step | share |");
   line("| :--- | ---: | ---: |");
@@ -480,6 +504,7 @@ std::string bench_report(const BenchResult& r) {
   phase("vision tower", r.seconds.vision);
   phase("LLM forward", r.seconds.forward);
   phase("backward", r.seconds.backward);
+  if (r.world_size > 1) phase("all-reduce", r.seconds.all_reduce);
   phase("optimizer", r.seconds.optimizer);
   if (!r.op_table.empty()) {
     line("");

@@ -16,6 +16,7 @@
 
 #include "bench/bench_config.h"
 #include "bench/step_flops.h"
+#include "distributed/process_group.h"
 
 namespace motif::bench {
 
@@ -34,13 +35,16 @@ struct BenchOptions {
                                         // (kernels/fused_or_reference.h), interleaved: the fused kernels' gain
   std::vector<std::string> without_kernels;  // also run every variant with just this kernel on
                                              // its reference (kernels/fused_or_reference.h names), interleaved
+  // Data-parallel (under motif launch): training steps average their gradients over the world
+  // (train/data_parallel.h); samples/s and GFLOP/s are the world's, the peak rank 0's × world.
+  distributed::ProcessGroup* world = nullptr;
   bool bf16_deviation = true;  // with train.bf16: also one fp32 step on the same weights (at 7B an
                                // fp32 copy, 26 GiB, does not fit in 24 GB: --no-bf16-deviation)
 };
 
 struct PhaseSeconds {
-  double data = 0, vision = 0, forward = 0, backward = 0, optimizer = 0;
-  double total() const { return data + vision + forward + backward + optimizer; }
+  double data = 0, vision = 0, forward = 0, backward = 0, all_reduce = 0, optimizer = 0;
+  double total() const { return data + vision + forward + backward + all_reduce + optimizer; }
 };
 
 // train.bf16 against fp32 on the same weights and inputs (one training step's forward/backward).
@@ -69,6 +73,8 @@ struct BenchResult {
   double samples_per_s = 0, tokens_per_s = 0, achieved_gflops = 0;
   double peak_fraction = 0;  // achieved / peak_between_steps
   int64_t peak_rss_mb = 0;
+  int world_size = 1;            // data-parallel ranks (1: one process)
+  int64_t all_reduce_bytes = 0;  // fp32 gradient payload all-reduced per step
   bool cached_features = false;      // --shards carried this model's cached tower features
   std::optional<Bf16Deviation> bf16_deviation;  // with train.bf16
   std::string op_table;  // with BenchOptions.profile: top operators by self time (markdown)

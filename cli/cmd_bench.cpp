@@ -10,6 +10,7 @@
 
 #include "bench/bench.h"
 #include "cli/commands.h"
+#include "distributed/process_group.h"
 #include "kernels/fused_or_reference.h"
 
 namespace motif::cli {
@@ -46,9 +47,15 @@ Action register_bench(CLI::App& app) {
   cmd->add_option("--set", a->sets, "override a key: --set train.bf16=true (repeatable)");
   return [a] {
     const auto config = bench::load_bench_config(a->config, a->sets);
+    // Under motif launch (WORLD_SIZE > 1) training steps average their gradients over the ranks.
+    const auto world = distributed::world_from_env();
+    const auto group = world.distributed() ? distributed::connect(world) : nullptr;
+    a->options.world = group.get();
     const auto result = bench::run_bench(config, a->options);
-    std::printf("%s", bench::bench_report(result).c_str());
-    std::fflush(stdout);
+    if (world.rank == 0) {
+      std::printf("%s", bench::bench_report(result).c_str());
+      std::fflush(stdout);
+    }
   };
 }
 

@@ -38,6 +38,7 @@ void register_all(CLI::App& app) {
   add(app, register_bench);
   add(app, register_cache_features);
   add(app, register_sweep);
+  add(app, register_launch);
 }
 
 void add_force_flag(CLI::App* cmd, bool& force) {

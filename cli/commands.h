@@ -39,5 +39,6 @@ Action register_merge(CLI::App& app);
 Action register_bench(CLI::App& app);
 Action register_cache_features(CLI::App& app);
 Action register_sweep(CLI::App& app);
+Action register_launch(CLI::App& app);
 
 }  // namespace motif::cli

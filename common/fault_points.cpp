@@ -15,6 +15,12 @@ struct Settings {
   bool trace = false;
   Settings() {
     if (const char* k = std::getenv("MOTIF_KILL_AT")) kill_at = std::strtol(k, nullptr, 10);
+    // MOTIF_KILL_RANK=R: only the data-parallel worker with RANK=R (distributed/world.h) is killed.
+    const char* only = std::getenv("MOTIF_KILL_RANK");
+    const char* rank = std::getenv("RANK");
+    if (only != nullptr && std::strtol(only, nullptr, 10) != (rank != nullptr ? std::strtol(rank, nullptr, 10) : 0)) {
+      kill_at = 0;
+    }
     if (const char* t = std::getenv("MOTIF_FAULT_TRACE")) trace = *t != '\0' && *t != '0';
   }
 };

@@ -95,6 +95,10 @@ PairStream::PairStream(const std::string& dir, PairStreamOptions options)
                              "shards={};items={}", o.seed, o.split, o.shuffle, o.shuffle_buffer,
                              o.mode == StreamMode::kGroups ? "groups" : "pairs", o.rank,
                              o.world_size, o.even_split, paths_.size(), total_items_);
+  world_fingerprint_ = fmt::format("seed={};split={};shuffle={};buffer={};mode={};world={};even={};shards={};items={}",
+                                   o.seed, o.split, o.shuffle, o.shuffle_buffer,
+                                   o.mode == StreamMode::kGroups ? "groups" : "pairs", o.world_size, o.even_split,
+                                   paths_.size(), total_items_);
   compute_order(0);
   start_worker();
 }

@@ -120,6 +120,8 @@ class PairStream {
   void restore(const StreamState& state);
 
   int64_t size() const { return static_cast<int64_t>(order_.size()); }  // items per epoch, this rank
+  // The options and data every rank of one world shares (the state's fingerprint without the rank).
+  const std::string& world_fingerprint() const { return world_fingerprint_; }
   int64_t total_items() const { return total_items_; }                  // all ranks, after split filter
   int64_t total_pairs() const { return total_pairs_; }                  // pairs in those items
   const ShardHeader& header() const { return header_; }
@@ -153,6 +155,7 @@ class PairStream {
   int64_t total_items_ = 0;
   int64_t total_pairs_ = 0;
   std::string fingerprint_;
+  std::string world_fingerprint_;
 
   int epoch_ = 0;
   int64_t position_ = 0;

@@ -72,6 +72,10 @@ motif_test(configs_tests
   SRCS configs/shipped_configs_test.cpp
   DEPS motif_sweep motif_bench)
 
+motif_test(distributed_tests
+  SRCS distributed/data_parallel_test.cpp
+  DEPS motif_distributed motif_weights nlohmann_json::nlohmann_json)
+
 motif_test(cli_tests
   SRCS cli/model_cli_test.cpp cli/data_cli_test.cpp cli/lora_cli_test.cpp cli/detector_cli_test.cpp
        cli/demo_pipeline_test.cpp cli/install_test.cpp cli/motif1k_pipeline_test.cpp cli/faults_test.cpp cli/hostile_inputs_test.cpp cli/crash_consistency_test.cpp

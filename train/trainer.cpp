@@ -3,25 +3,30 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"
+#include "common/byte_size.h"
 #include "common/error.h"
 #include "common/fault_points.h"
+#include "common/hashing.h"
 #include "common/folder_lock.h"
 #include "common/log.h"
 #include "common/memory_usage.h"
 #include "common/output_policy.h"
 #include "data/pair_stream.h"
+#include "distributed/process_group.h"
 #include "lora/adapter_io.h"
 #include "model/shared_prefix.h"
 #include "train/feature_cache.h"
 #include "train/group_batch.h"
 #include "train/optimizer.h"
 #include "train/schedule.h"
+#include "train/data_parallel.h"
 #include "train/session.h"
 #include "train/step.h"
 #include "weights/safetensors.h"
@@ -34,9 +39,10 @@ using Clock = std::chrono::steady_clock;
 
 class Trainer {
  public:
-  Trainer(TrainConfig config, std::string run_dir, InRunEvaluator evaluate)
-      : session_(open_session(config)), run_dir_(std::move(run_dir)), evaluate_(std::move(evaluate)) {
-    at::manual_seed(session_.config.train.seed);
+  Trainer(TrainConfig config, std::string run_dir, InRunEvaluator evaluate, distributed::ProcessGroup* group)
+      : session_(open_session(config)), run_dir_(std::move(run_dir)), evaluate_(std::move(evaluate)), group_(group) {
+    // Each rank its own dropout stream; rank 0's (and a single process's) is the seed's.
+    at::manual_seed(session_.config.train.seed + static_cast<uint64_t>(rank()));
     select_trainable(session_);
     optimizer_ = std::make_unique<TrainingOptimizer>(session_, cfg().optim);
     loss_ = loss_settings(cfg(), *session_.builder);
@@ -47,29 +53,44 @@ class Trainer {
     so.mode = groups() ? data::StreamMode::kGroups : data::StreamMode::kPairs;
     feature_cache_ = feature_cache_policy(session_);
     so.features = feature_cache_;
+    so.rank = rank();
+    so.world_size = world_size();
     stream_ = std::make_unique<data::PairStream>(cfg().data.shards, so);
     stream_->start_epoch(0);
     const int64_t per_step = cfg().train.batch_size * cfg().train.grad_accum;
     MOTIF_CHECK(stream_->size() > 0, "{}: no \"{}\" {} in the shards", cfg().data.shards,
                 cfg().data.train_split, groups() ? "groups" : "pairs");
-    steps_per_epoch_ = std::max<int64_t>(1, stream_->size() / per_step);
+    steps_per_epoch_ = std::max<int64_t>(1, stream_->size() / per_step);  // the rank's share of the stream
+    if (group_ != nullptr) {
+      std::vector<at::Tensor> parameters;
+      for (auto& [name, t] : session_.trainable) parameters.push_back(t);
+      averager_ = std::make_unique<GradientAverager>(*group_, std::move(parameters));
+    }
     total_steps_ = cfg().train.max_steps > 0 ? cfg().train.max_steps : cfg().train.epochs * steps_per_epoch_;
   }
 
   const TrainConfig& cfg() const { return session_.config; }
+  int rank() const { return group_ != nullptr ? group_->rank() : 0; }
+  int world_size() const { return group_ != nullptr ? group_->size() : 1; }
+  // Only rank 0 writes the run folder (logs, checkpoints, adapters).
+  bool writes() const { return rank() == 0; }
   bool groups() const { return session_.config.train.batch_mode == BatchMode::kGroups; }
 
   // Continues from the newest intact checkpoint, naming each newer one that is not; with none
   // (a kill during the first checkpoint) the run starts again from step 0. The metrics log is cut
   // back to the resumed step.
   void restore_latest() {
-    remove_write_leftovers_in(run_dir_);
-    remove_write_leftovers_in(run_dir_ + "/checkpoints");
+    if (writes()) {
+      remove_write_leftovers_in(run_dir_);
+      remove_write_leftovers_in(run_dir_ + "/checkpoints");
+    }
     const auto all = checkpoints();
     std::optional<CheckpointContents> found;
     for (auto it = all.rbegin(); it != all.rend() && !found; ++it) {
       try {
         found = read_checkpoint(*it);
+      } catch (const ConfigError&) {
+        throw;  // the checkpoint is sound but does not fit this run (e.g. another world size)
       } catch (const Error& e) {
         log_warn("skipping checkpoint {}: {}", *it, e.what());
       }
@@ -80,13 +101,14 @@ class Trainer {
       log_warn("{}: no intact checkpoint{}; starting the run again from step 0 with its config.yaml", run_dir_,
                all.empty() ? " (the first one was never completed)" : "");
     }
-    truncate_metrics_log();
+    if (writes()) truncate_metrics_log();
   }
 
   struct CheckpointContents {
     std::string dir;
     int64_t step = 0;
     int epoch = 0;
+    int world_size = 1;
     std::optional<double> best;
     data::StreamState stream;
     std::shared_ptr<weights::SafetensorsFile> file;  // keeps the mapped values alive
@@ -108,10 +130,19 @@ class Trainer {
       if (state.contains("best_metric") && !state.at("best_metric").is_null()) {
         c.best = state.at("best_metric").get<double>();
       }
-      c.stream = data::StreamState::from_json(state.at("stream").dump());
+      // Every rank's cursor: "streams" in rank order (rank 0's also as "stream", as one process writes it).
+      c.stream = data::StreamState::from_json(
+          (state.contains("streams") ? state.at("streams").at(static_cast<size_t>(rank())) : state.at("stream")).dump());
+      c.world_size = state.contains("world_size") ? state.at("world_size").get<int>() : 1;
     } catch (const nlohmann::json::exception& e) {
       throw DataError(fmt::format("{}: not a checkpoint state (expected JSON with step, epoch, stream): {}", state_file,
                                   e.what()));
+    }
+    if (c.world_size != world_size()) {
+      throw ConfigError(fmt::format("{}: written by {} rank(s), resumed with {}: each rank's share of the stream and "
+                                    "its dropout stream belong to that world size; resume with {} rank(s) "
+                                    "(motif launch --nproc-per-node / WORLD_SIZE)",
+                                    state_file, c.world_size, world_size(), c.world_size));
     }
     if (c.step < 0 || c.step > total_steps_) {
       throw DataError(fmt::format("{}: step {} outside the run's [0, {}]", state_file, c.step, total_steps_));
@@ -128,8 +159,9 @@ class Trainer {
       }
       c.values.push_back(v);
     }
-    if (!tensors->contains("rng.cpu")) throw WeightError(fmt::format("{}: missing \"rng.cpu\"", trainable_file));
-    c.rng = tensors->tensor("rng.cpu").clone();
+    const auto rng_name = rng_tensor_name(rank());
+    if (!tensors->contains(rng_name)) throw WeightError(fmt::format("{}: missing \"{}\"", trainable_file, rng_name));
+    c.rng = tensors->tensor(rng_name).clone();
     c.optimizer = std::make_unique<TrainingOptimizer>(session_, cfg().optim);
     c.optimizer->load(dir + "/optimizer.pt");
     return c;
@@ -173,16 +205,27 @@ class Trainer {
   }
 
   TrainResult run() {
-    std::ofstream log(run_dir_ + "/metrics.jsonl", std::ios::app);
+    if (group_ != nullptr) verify_same_start(*group_, start_fingerprint());
+    std::ofstream log;
+    if (writes()) log.open(run_dir_ + "/metrics.jsonl", std::ios::app);
     const auto t0 = Clock::now();
     const int64_t start_step = step_;
     double loss_value = 0.0;
-    log_info("training {} steps ({} per epoch), batch {} x accum {}, {} trainable tensors", total_steps_,
-             steps_per_epoch_, cfg().train.batch_size, cfg().train.grad_accum, session_.trainable.size());
+    if (group_ != nullptr) {
+      log_info("training {} steps ({} per epoch), batch {} x accum {} x {} ranks = global batch {}, {} trainable "
+               "tensors, gradients all-reduced in {} bucket(s) of {}", total_steps_, steps_per_epoch_,
+               cfg().train.batch_size, cfg().train.grad_accum, world_size(),
+               cfg().train.batch_size * cfg().train.grad_accum * world_size(), session_.trainable.size(),
+               averager_->buckets(), format_byte_size(static_cast<uint64_t>(averager_->bytes_per_step())));
+    } else {
+      log_info("training {} steps ({} per epoch), batch {} x accum {}, {} trainable tensors", total_steps_,
+               steps_per_epoch_, cfg().train.batch_size, cfg().train.grad_accum, session_.trainable.size());
+    }
     while (step_ < total_steps_) {
       optimizer_->set_lr_multiplier(
           lr_multiplier(cfg().schedule.name, step_, total_steps_, cfg().schedule.warmup_ratio));
       session_.model->train();
+      const auto step_start = Clock::now();
       loss_value = 0.0;
       for (int64_t micro = 0; micro < cfg().train.grad_accum; ++micro) {
         at::Tensor loss;
@@ -202,6 +245,7 @@ class Trainer {
         trace_memory("backward");
         loss_value += loss.item<double>();
       }
+      if (averager_) loss_value = averager_->average(loss_value);  // clipping and the NaN check see the mean
       if (!std::isfinite(loss_value)) {
         const auto last_good = latest_checkpoint();
         throw Error(fmt::format("step {}: loss is {}; stopping. The last good checkpoint is {}", step_ + 1,
@@ -212,18 +256,29 @@ class Trainer {
       ++step_;
       fault_point("training step done, before its log line");
       const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
-      const double samples_per_s = static_cast<double>(samples_) / std::max(elapsed, 1e-9);  // prompts
+      const double samples_per_s =  // prompts, over all ranks
+          static_cast<double>(samples_ * world_size()) / std::max(elapsed, 1e-9);
       const double eta = elapsed / static_cast<double>(step_ - start_step) * static_cast<double>(total_steps_ - step_);
       if (step_ % std::max<int64_t>(1, cfg().train.log_every) == 0 || step_ == total_steps_) {
-        log_info("step {}/{} | loss {:.4f} | lr {:.2e} | grad {:.3f} | {:.1f} samples/s | ETA {} | {}", step_,
-                 total_steps_, loss_value, optimizer_->lr(), grad_norm, samples_per_s, format_duration(eta),
-                 format_memory(memory_usage()));
+        const std::string all_reduce =
+            averager_ ? fmt::format(" | all-reduce {:.3f} s", averager_->last_seconds()) : std::string();
+        log_info("step {}/{} | loss {:.4f} | lr {:.2e} | grad {:.3f} | {:.1f} samples/s{} | ETA {} | {}", step_,
+                 total_steps_, loss_value, optimizer_->lr(), grad_norm, samples_per_s, all_reduce,
+                 format_duration(eta), format_memory(memory_usage()));
       }
-      log << nlohmann::json{{"step", step_}, {"loss", loss_value}, {"lr", optimizer_->lr()}, {"grad_norm", grad_norm},
-                            {"samples_per_s", samples_per_s}, {"epoch", epoch_}}.dump()
-          << "\n";
-      log.flush();
-      if (!log) throw Error(fmt::format("{}/metrics.jsonl: write failed at step {} (disk full?)", run_dir_, step_));
+      if (writes()) {
+        nlohmann::json record{{"step", step_}, {"loss", loss_value}, {"lr", optimizer_->lr()}, {"grad_norm", grad_norm},
+                              {"samples_per_s", samples_per_s}, {"epoch", epoch_}};
+        if (averager_) {
+          record["world_size"] = world_size();
+          record["allreduce_s"] = averager_->last_seconds();
+          record["allreduce_bytes"] = averager_->bytes_per_step();
+          record["step_s"] = std::chrono::duration<double>(Clock::now() - step_start).count();
+        }
+        log << record.dump() << "\n";
+        log.flush();
+      }
+      if (writes() && !log) throw Error(fmt::format("{}/metrics.jsonl: write failed at step {} (disk full?)", run_dir_, step_));
       const bool last = step_ == total_steps_;
       // The trained weights are written before the last evaluation: a failing evaluation loses nothing.
       if (last) save_final_weights();
@@ -236,6 +291,7 @@ class Trainer {
       }
     }
     if (step_ == start_step) save_final_weights();  // resumed from the last step: nothing left to train
+    if (group_ != nullptr) group_->barrier();  // no rank leaves before rank 0 has written
     log_info("done: {} steps, final adapter in {}/adapter", step_, run_dir_);
     return {step_, loss_value, run_dir_};
   }
@@ -243,8 +299,9 @@ class Trainer {
  private:
   // RUN/adapter (PEFT folder) and RUN/trainable.safetensors: the run's result.
   void save_final_weights() {
+    if (!writes()) return;
     if (session_.adapter) lora::save_adapter(run_dir_ + "/adapter", *session_.adapter, session_.model);
-    write_trainable(run_dir_ + "/trainable.safetensors", false);
+    write_trainable(run_dir_ + "/trainable.safetensors");
   }
 
 
@@ -283,7 +340,7 @@ class Trainer {
     const auto outcome = evaluate_(session_, feature_cache_, step_);
     if (session_.adapter) session_.adapter->set_training(true);
     session_.model->train();
-    if (!outcome) return;
+    if (!outcome || !writes()) return;  // every rank evaluates the same rows; rank 0 keeps the result
     auto record = outcome->record;
     record["step"] = step_;
     log << record.dump() << "\n";
@@ -296,29 +353,73 @@ class Trainer {
       // Base tensors trained in full (the random-init demo) belong to the best step too.
       if (cfg().trainable.vision_tower || cfg().trainable.language_model) {
         fs::create_directories(run_dir_ + "/best");
-        write_trainable(run_dir_ + "/best/trainable.safetensors", false);
+        write_trainable(run_dir_ + "/best/trainable.safetensors");
         add_to_output_marker(run_dir_ + "/best", "trainable.safetensors");
       }
       log_info("new best {} {:.4f} at step {} → {}/best", enum_name(cfg().eval.metric, kEvalMetrics), *value, step_, run_dir_);
     }
   }
 
-  void write_trainable(const std::string& path, bool with_rng) {
+  // rng: every rank's generator state (rng.cpu for rank 0, rng.cpu.rankR for the others).
+  void write_trainable(const std::string& path, const std::vector<at::Tensor>& rng = {}) {
     std::vector<std::pair<std::string, at::Tensor>> tensors;
     for (auto& [name, t] : session_.trainable) tensors.emplace_back(name, t.detach());
-    if (with_rng) tensors.emplace_back("rng.cpu", at::detail::getDefaultCPUGenerator().get_state());
+    for (size_t r = 0; r < rng.size(); ++r) tensors.emplace_back(rng_tensor_name(static_cast<int>(r)), rng[r]);
     weights::write_safetensors(path, tensors, {{"producer", "motif train"}});
   }
 
+  static std::string rng_tensor_name(int rank) { return rank == 0 ? "rng.cpu" : fmt::format("rng.cpu.rank{}", rank); }
+
+  // Every rank's generator state, in rank order (collective).
+  std::vector<at::Tensor> generator_states() {
+    const auto mine = at::detail::getDefaultCPUGenerator().get_state();
+    if (group_ == nullptr) return {mine};
+    const std::string bytes(static_cast<const char*>(mine.data_ptr()), static_cast<size_t>(mine.numel()));
+    std::vector<at::Tensor> out;
+    for (const auto& b : group_->all_gather_bytes(fmt::format("rng/step-{}", step_), bytes)) {
+      auto t = at::empty({static_cast<int64_t>(b.size())}, at::TensorOptions().dtype(at::kByte));
+      std::memcpy(t.data_ptr(), b.data(), b.size());
+      out.push_back(t);
+    }
+    return out;
+  }
+
+  // Every rank's stream state, in rank order (collective).
+  std::vector<nlohmann::json> stream_states() {
+    const auto mine = stream_->state().to_json();
+    std::vector<nlohmann::json> out;
+    if (group_ == nullptr) return {nlohmann::json::parse(mine)};
+    for (const auto& s : group_->all_gather_bytes(fmt::format("stream/step-{}", step_), mine)) {
+      out.push_back(nlohmann::json::parse(s));
+    }
+    return out;
+  }
+
+  StartFingerprint start_fingerprint() const {
+    auto shared = cfg();
+    shared.output_dir.clear();
+    shared.source_file.clear();
+    StartFingerprint f;
+    f.config = hex64(fnv1a64(to_yaml(shared)));
+    f.data = fmt::format("{} ({} per rank)", stream_->world_fingerprint(), stream_->size());
+    f.trainable = tensors_hash(session_.trainable);
+    f.resumed = std::to_string(step_);
+    return f;
+  }
+
   void save_checkpoint() {
+    const auto rng = generator_states();  // collective: every rank takes part
+    const auto streams = stream_states();
+    if (!writes()) return;
     const auto root = run_dir_ + "/checkpoints";
     fs::create_directories(root);
     write_output_folder({fmt::format("{}/step-{:07}", root, step_), OutputKind::kRunCheckpoint}, [&](const std::string& tmp) {
-      write_trainable(tmp + "/trainable.safetensors", true);
+      write_trainable(tmp + "/trainable.safetensors", rng);
       optimizer_->save(tmp + "/optimizer.pt");
-      nlohmann::json state{{"step", step_}, {"epoch", epoch_}, {"total_steps", total_steps_},
-                           {"stream", nlohmann::json::parse(stream_->state().to_json())},
+      nlohmann::json state{{"step", step_}, {"epoch", epoch_}, {"total_steps", total_steps_}, {"world_size", world_size()},
+                           {"stream", streams.front()},
                            {"best_metric", best_metric_ ? nlohmann::json(*best_metric_) : nlohmann::json()}};
+      if (streams.size() > 1) state["streams"] = streams;
       write_text_atomically(tmp + "/state.json", state.dump(2) + "\n");
     });
     auto all = checkpoints();  // keep-last-N
@@ -347,6 +448,8 @@ class Trainer {
   Session session_;
   std::string run_dir_;
   InRunEvaluator evaluate_;  // empty: no in-run evaluation
+  distributed::ProcessGroup* group_ = nullptr;  // data-parallel world; null: one process
+  std::unique_ptr<GradientAverager> averager_;
   std::unique_ptr<TrainingOptimizer> optimizer_;
   LossSettings loss_;
   std::unique_ptr<data::PairStream> stream_;
@@ -399,21 +502,33 @@ void check_fresh_run_folder(const std::string& dir) {
 
 }  // namespace
 
+// The data-parallel world from torchrun's environment variables; none for one process.
+std::unique_ptr<distributed::ProcessGroup> join_world() {
+  const auto world = distributed::world_from_env();
+  if (!world.distributed()) return nullptr;
+  return distributed::connect(world);
+}
+
 TrainResult run_training(const TrainConfig& config, const InRunEvaluator& evaluate) {
   if (config.data.shards.empty()) {
     throw ConfigError(fmt::format("{}: data.shards: folder of shards (motif build-shards) is required for "
                                   "training", config.source_file));
   }
   const auto& dir = config.output_dir;
-  check_fresh_run_folder(dir);
   const auto recorded = with_absolute_paths(config);
+  const auto group = join_world();
+  if (group != nullptr && group->rank() != 0) {  // rank 0 owns the run folder; the others only read it
+    Trainer trainer(recorded, dir, checked_evaluator(recorded, dir, evaluate), group.get());
+    return trainer.run();
+  }
+  check_fresh_run_folder(dir);
   auto checked = checked_evaluator(recorded, dir, evaluate);
   fs::create_directories(dir);
   FolderLock lock(dir, "motif train");
   check_fresh_run_folder(dir);  // another train may have started in it meanwhile
   write_text_atomically(dir + "/config.yaml", to_yaml(recorded));
   mark_output_folder(dir, OutputKind::kRun);
-  Trainer trainer(recorded, dir, std::move(checked));
+  Trainer trainer(recorded, dir, std::move(checked), group.get());
   return trainer.run();
 }
 
@@ -422,9 +537,11 @@ TrainResult resume_training(const std::string& resume_dir, const InRunEvaluator&
     throw ConfigError(fmt::format("--resume {}: no config.yaml there (not a run folder, or a run that never started: "
                                   "start it with train --config … --out {})", resume_dir, resume_dir));
   }
-  FolderLock lock(resume_dir, "motif train --resume");
+  const auto group = join_world();
+  std::optional<FolderLock> lock;  // rank 0 holds the run folder's lock
+  if (group == nullptr || group->rank() == 0) lock.emplace(resume_dir, "motif train --resume");
   auto config = load_train_config(resume_dir + "/config.yaml");
-  Trainer trainer(config, resume_dir, checked_evaluator(config, resume_dir, evaluate));
+  Trainer trainer(config, resume_dir, checked_evaluator(config, resume_dir, evaluate), group.get());
   trainer.restore_latest();
   return trainer.run();
 }

@@ -191,6 +191,24 @@ TEST(BenchCli, Bf16ReportsItsDeviationFromFp32) {
   EXPECT_LT(grad, 0.05);  // 0.9% measured; 11.6% with unmatched dropout masks
 }
 
+// Under motif launch: training steps all-reduce their gradients; rank 0 alone reports, with the
+// all-reduce's bytes, time and share, and the world's samples/s.
+TEST(BenchCli, DataParallelTrainingReportsTheAllReduce) {
+  std::string out;
+  ASSERT_EQ(test::run_command(fmt::format("cd {} && MOTIF_THREADS=1 {} launch --nproc-per-node 2 --master-port {} -- "
+                                          "bench --config {} --set bench.peak_seconds=0.05 --mode train --steps 1",
+                                          test::repo_root(), test::motif_binary(), test::free_port(), medium_config()),
+                              &out),
+            0)
+      << out;
+  EXPECT_THAT(out, HasSubstr("| data-parallel | 2 ranks; all-reduce "));
+  EXPECT_THAT(out, HasSubstr("| all-reduce | "));
+  EXPECT_THAT(out, Not(HasSubstr("[rank 1] motif bench")));
+  const std::regex rows("\\| samples/s \\(prompts\\) \\|");
+  EXPECT_EQ(std::distance(std::sregex_iterator(out.begin(), out.end(), rows), std::sregex_iterator()), 1)
+      << "one report, rank 0's";
+}
+
 TEST(BenchCli, UnknownModeIsAClearError) {
   const auto r = bench("--mode train,fly --steps 1");
   EXPECT_NE(r.code, 0);

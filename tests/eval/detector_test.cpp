@@ -155,12 +155,13 @@ TEST(DetectorReadOut, ScoreBatchOnHfTinyMatchesGoldenLogits) {
     motions.push_back(e);
   }
   const auto separate = score_examples(session.model, *session.builder, motions, 8);
-  for (const int64_t batch : {8, 2}) {
-    const auto grouped = score_examples(session.model, *session.builder, motions, batch, {}, /*shared_prefix=*/true);
+  for (const int64_t group_batch : {8, 2}) {
+    const auto grouped =
+        score_examples(session.model, *session.builder, motions, group_batch, {}, /*shared_prefix=*/true);
     ASSERT_EQ(grouped.size(), separate.size());
     for (size_t i = 0; i < grouped.size(); ++i) {
-      EXPECT_NEAR(grouped[i].logit_diff, separate[i].logit_diff, 1e-5) << "motion " << i << ", batch " << batch;
-      EXPECT_NEAR(grouped[i].p1, separate[i].p1, 1e-5) << "motion " << i << ", batch " << batch;
+      EXPECT_NEAR(grouped[i].logit_diff, separate[i].logit_diff, 1e-5) << "motion " << i << ", batch " << group_batch;
+      EXPECT_NEAR(grouped[i].p1, separate[i].p1, 1e-5) << "motion " << i << ", batch " << group_batch;
     }
   }
   EXPECT_GT(std::abs(separate[0].logit_diff - separate[2].logit_diff), 1e-4) << "the motions should score differently";

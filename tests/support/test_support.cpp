@@ -1,5 +1,7 @@
 #include "tests/support/test_support.h"
 
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <torch/torch.h>
 #include <unistd.h>
 
@@ -65,6 +67,21 @@ std::string temp_dir(const std::string& tag) {
 std::string motif_binary() { return MOTIF_BINARY_PATH; }
 
 std::string build_dir() { return MOTIF_BUILD_DIR; }
+
+int free_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) throw std::runtime_error(std::string("free_port: socket: ") + std::strerror(errno));
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = 0;
+  socklen_t len = sizeof addr;
+  const bool ok = ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0 &&
+                  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0;
+  ::close(fd);
+  if (!ok) throw std::runtime_error(std::string("free_port: bind: ") + std::strerror(errno));
+  return ntohs(addr.sin_port);
+}
 
 int run_command(const std::string& command, std::string* output) {
   const std::string full = command + " 2>&1";

@@ -32,6 +32,10 @@ std::string build_dir();
 // Runs a shell command, returns its exit code; stdout+stderr captured into *output if given.
 int run_command(const std::string& command, std::string* output = nullptr);
 
+// A loopback TCP port nothing listens on right now (bound to port 0, then released), for a
+// data-parallel test's MASTER_PORT.
+int free_port();
+
 // A safetensors file's bytes: the 8-byte little-endian length, `header_json` padded with spaces
 // to a multiple of 8, then `data_bytes` zero bytes (for files that lie about their contents).
 std::string safetensors_bytes(const std::string& header_json, size_t data_bytes);
