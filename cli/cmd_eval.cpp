@@ -8,6 +8,7 @@
 #include "cli/commands.h"
 #include "cli/detector_options.h"
 #include "data/pair_stream.h"
+#include "distributed/process_group.h"
 #include <filesystem>
 
 #include "common/error.h"
@@ -46,6 +47,9 @@ Action register_eval(CLI::App& app) {
   cmd->add_option("--threshold", *threshold, "decide 1 when P(1) >= T (default: argmax)");
   cmd->add_option("--out", req->out_dir, "report folder (default: RUN/eval or ./eval)");
   cmd->add_option("--max-items", req->max_items, "evaluate at most this many pairs");
+  cmd->add_option("--batch-size", req->batch_size, "pairs per forward pass (rounded up to whole demo groups)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--shared-prefix,!--no-shared-prefix", req->shared_prefix,
                 "score each demo's pairs as one shared-prefix group (default; same scores, faster)");
   auto feature_cache = std::make_shared<std::string>();
@@ -86,6 +90,13 @@ Action register_eval(CLI::App& app) {
                                        *allow_mismatch);
       }
     }
+    // Under motif launch (WORLD_SIZE > 1) the shards' batches are split over the ranks.
+    const auto world = distributed::world_from_env();
+    if (world.distributed() && questions->count() > 0) {
+      throw ConfigError("eval --questions runs in one process (no data-parallel split); start it without motif launch");
+    }
+    const auto group = world.distributed() ? distributed::connect(world) : nullptr;
+    req->group = group.get();
     const std::string model_id = detector_name(*det);
     auto session = open_detector(*det);
     if (!feature_cache->empty()) {
@@ -107,6 +118,7 @@ Action register_eval(CLI::App& app) {
       req->model_id = model_id;
       table = eval::run_evaluation(session, *req);
     }
+    if (world.rank != 0) return;  // rank 0 reports
     std::printf("%s\n", eval::metrics_markdown(table).c_str());
     std::printf("reports: %s/%s.{md,csv,json}, %s/pr_%s.png, answers: %s/answers_%s.jsonl\n", req->out_dir.c_str(),
                 name.c_str(), req->out_dir.c_str(), name.c_str(), req->out_dir.c_str(), name.c_str());

@@ -1,10 +1,13 @@
 #include "eval/detector.h"
 
+#include <cstring>
+
 #include <c10/core/InferenceMode.h>
 
 #include <torch/torch.h>
 
 #include "common/error.h"
+#include "common/log.h"
 #include "data/pair_stream.h"
 #include "model/shared_prefix.h"
 #include "train/feature_cache.h"
@@ -64,11 +67,39 @@ std::vector<Scored> score_examples(model::Llava& model, const train::BatchBuilde
   return out;
 }
 
+namespace {
+
+// Every rank's scored ranges into every rank's records (exact: doubles travel as their bytes).
+void gather_scores(distributed::ProcessGroup& group, const std::vector<std::pair<size_t, size_t>>& mine,
+                   std::vector<EvalRecord>& records) {
+  std::string bytes;
+  auto put = [&](const auto& v) { bytes.append(reinterpret_cast<const char*>(&v), sizeof v); };
+  for (const auto& [first, last] : mine) {
+    for (size_t i = first; i < last; ++i) put(static_cast<uint64_t>(i)), put(records[i].p1), put(records[i].logit_diff);
+  }
+  constexpr size_t kEntry = sizeof(uint64_t) + 2 * sizeof(double);
+  size_t filled = 0;
+  for (const auto& theirs : group.all_gather_bytes("eval/scores", bytes)) {
+    MOTIF_CHECK(theirs.size() % kEntry == 0, "gathered scores: {} bytes is not a whole number of entries", theirs.size());
+    for (size_t at = 0; at < theirs.size(); at += kEntry, ++filled) {
+      uint64_t i;
+      std::memcpy(&i, theirs.data() + at, sizeof i);
+      MOTIF_CHECK(i < records.size(), "gathered scores: record {} of {}", i, records.size());
+      std::memcpy(&records[i].p1, theirs.data() + at + sizeof i, sizeof(double));
+      std::memcpy(&records[i].logit_diff, theirs.data() + at + sizeof i + sizeof(double), sizeof(double));
+    }
+  }
+  MOTIF_CHECK(filled == records.size(), "gathered scores for {} of {} records", filled, records.size());
+}
+
+}  // namespace
+
 std::vector<EvalRecord> evaluate_shards(model::Llava& model, const train::BatchBuilder& builder,
                                         const std::string& shards, const std::string& split,
                                         int64_t batch_size, int64_t max_items,
                                         const std::function<void(int64_t, int64_t)>& progress,
-                                        const data::FeatureCachePolicy& features, bool shared_prefix) {
+                                        const data::FeatureCachePolicy& features, bool shared_prefix,
+                                        distributed::ProcessGroup* world_group) {
   data::PairStreamOptions opts;
   opts.split = split;
   opts.shuffle = false;
@@ -86,10 +117,19 @@ std::vector<EvalRecord> evaluate_shards(model::Llava& model, const train::BatchB
   if (max_items > 0) total = std::min(total, max_items);
   std::vector<EvalRecord> records;
   std::vector<train::Example> examples;
+  const int rank = world_group != nullptr ? world_group->rank() : 0;
+  const int world = world_group != nullptr ? world_group->size() : 1;
+  int64_t batch_index = 0;
+  std::vector<std::pair<size_t, size_t>> mine;  // [first, last) record ranges this rank scored
   auto flush = [&] {
     if (examples.empty()) return;
-    const auto scored = shared_prefix ? score_group_batch(model, builder, train::build_group_batch(builder, train::group_by_demo(examples)))
-                                      : score_batch(model, builder, builder.build(examples));
+    const bool ours = batch_index++ % world == rank;
+    std::vector<Scored> scored(examples.size());
+    if (ours) {
+      scored = shared_prefix ? score_group_batch(model, builder, train::build_group_batch(builder, train::group_by_demo(examples)))
+                             : score_batch(model, builder, builder.build(examples));
+      mine.emplace_back(records.size(), records.size() + examples.size());
+    }
     for (size_t i = 0; i < examples.size(); ++i) {
       const auto& ex = examples[i];
       records.push_back({ex.category, ex.label, scored[i].p1, ex.agent, ex.split, ex.demo_id, ex.task, ex.motion,
@@ -115,6 +155,13 @@ std::vector<EvalRecord> evaluate_shards(model::Llava& model, const train::BatchB
     if (static_cast<int64_t>(examples.size()) >= batch_size) flush();
   }
   flush();
+  if (world_group != nullptr) {
+    size_t scored_here = 0;
+    for (const auto& [first, last] : mine) scored_here += last - first;
+    log_info("eval {}: rank {} of {} scored {} of {} pairs ({} of {} batches)", split, rank, world, scored_here,
+             records.size(), mine.size(), batch_index);
+    gather_scores(*world_group, mine, records);
+  }
   return records;
 }
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "data/pair_stream.h"
+#include "distributed/process_group.h"
 #include "eval/metrics.h"
 #include "model/llava.h"
 #include "train/batch.h"
@@ -41,11 +42,14 @@ std::vector<Scored> score_examples(model::Llava& model, const train::BatchBuilde
 // cache policy (train/feature_cache.h) the shards' cached vision features replace the tower. With
 // shared_prefix each demo's pairs are scored as one group (same scores within 1e-5, faster);
 // batch_size then counts pairs, rounded up to whole groups.
+// With a data-parallel `world_group`, every rank reads the same stream and forms the same batches;
+// rank r scores batches r, r + w, … and the records are gathered, so every rank returns the whole
+// split in the one-process order, with the one-process numbers (same batches: same products).
 std::vector<EvalRecord> evaluate_shards(model::Llava& model, const train::BatchBuilder& builder,
                                         const std::string& shards, const std::string& split,
                                         int64_t batch_size, int64_t max_items,
                                         const std::function<void(int64_t, int64_t)>& progress = {},
                                         const data::FeatureCachePolicy& features = {},
-                                        bool shared_prefix = false);
+                                        bool shared_prefix = false, distributed::ProcessGroup* world_group = nullptr);
 
 }  // namespace motif::eval

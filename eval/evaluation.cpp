@@ -32,7 +32,7 @@ MetricsTable run_evaluation(train::Session& session, const EvalRequest& req) {
                                    const double s = std::chrono::duration<double>(now - t0).count();
                                    log_info("eval {}: {}/{} pairs ({:.1f} pairs/s)", req.split, done, total,
                                             static_cast<double>(done) / std::max(s, 1e-9));
-                                 }, features, req.shared_prefix);
+                                 }, features, req.shared_prefix, req.group);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log_info("eval {}: scored {} pairs in {:.2f}s ({:.1f} pairs/s)", req.split, records.size(), seconds,
            static_cast<double>(records.size()) / std::max(seconds, 1e-9));
@@ -41,7 +41,8 @@ MetricsTable run_evaluation(train::Session& session, const EvalRequest& req) {
   }
   const auto rule = req.threshold ? DecisionRule::threshold(*req.threshold) : DecisionRule::argmax();
   EvalOutputs outputs;
-  outputs.out_dir = req.out_dir;
+  const bool writes = req.group == nullptr || req.group->rank() == 0;
+  outputs.out_dir = writes ? req.out_dir : "";
   outputs.name = req.split;
   outputs.model_id = req.model_id;
   // Every category of the shard folder, in every split's tables (n/a where a split has none).

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "distributed/process_group.h"
 #include "eval/metrics.h"
 #include "eval/vqa_answers.h"
 #include "train/session.h"
@@ -21,6 +22,9 @@ struct EvalRequest {
   int64_t max_items = 0;
   bool shared_prefix = true;        // score each demo's pairs as one group (same scores, faster)
   std::string model_id = "motif";   // model_vqa answers' "model_id"
+  // Data-parallel (under motif launch): ranks score disjoint batches, every rank gets all the
+  // scores, rank 0 alone writes the reports (byte-identical to one process's).
+  distributed::ProcessGroup* group = nullptr;
 };
 
 MetricsTable run_evaluation(train::Session& session, const EvalRequest& request);

@@ -184,6 +184,28 @@ TEST(DataParallel, AWorkerThatNeverArrivesTimesOut) {
   EXPECT_THAT(out, HasSubstr("did not complete within 3 s (MOTIF_DIST_TIMEOUT)"));
 }
 
+// Distributed eval over shards: ranks score disjoint batches, rank 0 writes; every report file is
+// byte-identical to one process's (at the same threads per process: the batches, and so the
+// products, are the same).
+TEST(DataParallel, EvalOverShardsWritesTheOneProcessReports) {
+  const auto dir = test::temp_dir("dp_eval");
+  std::string out;
+  ASSERT_EQ(test::run_command(test::motif_binary() + " " + train_args(dir + "/run", 8, "--set train.max_steps=2"), &out), 0)
+      << out;
+  // Batches of 4 pairs: each of the split's demo groups is a batch of its own, split over the ranks.
+  const auto eval = fmt::format("eval --run {}/run --shards {} --split val --batch-size 4", dir,
+                                test::SynthShards::path());
+  ASSERT_EQ(test::run_command(fmt::format("MOTIF_THREADS=1 {} {} --out {}/one", test::motif_binary(), eval, dir), &out), 0)
+      << out;
+  const auto one_summary = out.substr(out.find("summary:"));
+  ASSERT_EQ(test::run_command(launch(2, eval + " --out " + dir + "/two", "", "--all-ranks"), &out), 0) << out;
+  EXPECT_THAT(out, ::testing::ContainsRegex("\\[rank 1\\] info: eval val: rank 1 of 2 scored [1-9][0-9]* of 12 pairs"));
+  EXPECT_THAT(out, HasSubstr(one_summary.substr(0, one_summary.find('\n'))));
+  const auto one = test::snapshot(dir + "/one"), two = test::snapshot(dir + "/two");
+  ASSERT_GT(one.size(), 5u);
+  EXPECT_EQ(one, two);
+}
+
 TEST(DataParallel, TheEnvironmentIsCheckedVariableByVariable) {
   using distributed::world_from;
   EXPECT_FALSE(world_from({}).distributed());
