@@ -352,6 +352,26 @@ std::vector<std::string> split_modes(const std::string& list) {
 
 }  // namespace
 
+namespace {
+
+// Seconds one all-reduce of `bytes` of fp32 takes in GradientAverager's 25 MB buckets (the best
+// of 3), on every rank.
+double time_all_reduce(distributed::ProcessGroup& group, int64_t bytes) {
+  constexpr int64_t kBucket = int64_t{25} << 20;
+  std::vector<at::Tensor> buckets;
+  for (int64_t left = bytes; left > 0; left -= kBucket) buckets.push_back(at::ones({std::min(left, kBucket) / 4}));
+  double best = 1e30;
+  for (int round = 0; round < 3; ++round) {
+    group.barrier();
+    const auto t = Clock::now();
+    group.all_reduce_sum(buckets);
+    best = std::min(best, seconds_since(t));
+  }
+  return best;
+}
+
+}  // namespace
+
 std::vector<BenchResult> run_bench(const BenchConfig& bench_config, const BenchOptions& opt) {
   const auto& config = bench_config.run;
   const auto& b = bench_config.bench;
@@ -414,6 +434,8 @@ std::vector<BenchResult> run_bench(const BenchConfig& bench_config, const BenchO
     }
   }
   set_kernels(KernelSet::all_fused());
+  constexpr int64_t kProbeBytes = int64_t{256} << 20;
+  const double probe_seconds = opt.world != nullptr ? time_all_reduce(*opt.world, kProbeBytes) : 0.0;
   double peak_between = 0;
   for (const double g : round_peaks) peak_between += g / static_cast<double>(round_peaks.size());
   std::vector<BenchResult> out;
@@ -441,6 +463,10 @@ std::vector<BenchResult> run_bench(const BenchConfig& bench_config, const BenchO
     r.peak_between_max = world * *std::max_element(round_peaks.begin(), round_peaks.end());
     r.peak_fraction = r.achieved_gflops / peak_between;
     r.peak_rss_mb = peak_rss_mb();
+    if (opt.world != nullptr) {
+      r.probe_bytes = kProbeBytes;
+      r.probe_seconds = probe_seconds;
+    }
     r.bf16_deviation = deviation;
     if (opt.profile && v == 0) {
       r.op_table = profile.table(steps) + "\nBy input shapes:\n" + profile.shapes_table(steps, 60);
@@ -494,6 +520,14 @@ std::string bench_report(const BenchResult& r) {
                      100 * r.seconds.all_reduce / std::max(r.seconds.total(), 1e-12),
                      static_cast<double>(r.all_reduce_bytes) / 1e6 / std::max(r.seconds.all_reduce, 1e-12),
                      r.world_size));
+    if (r.probe_seconds > 0) {
+      const double w = r.world_size;
+      line(fmt::format("| all-reduce probe | {:.0f} MB in {:.3f} s = {:.0f} MB/s algorithm bandwidth, {:.0f} MB/s per-rank "
+                       "traffic (a ring moves 2(w−1)/w of it) |",
+                       static_cast<double>(r.probe_bytes) / 1e6, r.probe_seconds,
+                       static_cast<double>(r.probe_bytes) / 1e6 / r.probe_seconds,
+                       2 * (w - 1) / w * static_cast<double>(r.probe_bytes) / 1e6 / r.probe_seconds));
+    }
   }
   line("");
   line("| phase | s/step | share |");

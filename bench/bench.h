@@ -75,6 +75,10 @@ struct BenchResult {
   int64_t peak_rss_mb = 0;
   int world_size = 1;            // data-parallel ranks (1: one process)
   int64_t all_reduce_bytes = 0;  // fp32 gradient payload all-reduced per step
+  // Data-parallel: one all-reduce of a large fp32 payload in the trainer's 25 MB buckets after the
+  // steps, for the scaling model (docs/distributed.md): bytes, seconds.
+  int64_t probe_bytes = 0;
+  double probe_seconds = 0;
   bool cached_features = false;      // --shards carried this model's cached tower features
   std::optional<Bf16Deviation> bf16_deviation;  // with train.bf16
   std::string op_table;  // with BenchOptions.profile: top operators by self time (markdown)

@@ -34,3 +34,4 @@ echo "| 1 rank × $CORES threads | $one | $step_one s | 1.00x |"
 echo "| $RANKS ranks × 1 thread | $many | $step_many s | $(awk -v a="$many" -v b="$one" 'BEGIN{printf "%.2fx", a/b}') |"
 echo
 echo "$RANKS ranks: $dp"
+grep -F '| all-reduce probe |' "$O/ranks.txt" | head -1 | sed -E 's/^\| all-reduce probe \| (.*) \|$/all-reduce probe: \1/' 

@@ -203,6 +203,7 @@ TEST(BenchCli, DataParallelTrainingReportsTheAllReduce) {
       << out;
   EXPECT_THAT(out, HasSubstr("| data-parallel | 2 ranks; all-reduce "));
   EXPECT_THAT(out, HasSubstr("| all-reduce | "));
+  EXPECT_THAT(out, ::testing::ContainsRegex("\\| all-reduce probe \\| 268 MB in [0-9.]+ s = [0-9]+ MB/s"));
   EXPECT_THAT(out, Not(HasSubstr("[rank 1] motif bench")));
   const std::regex rows("\\| samples/s \\(prompts\\) \\|");
   EXPECT_EQ(std::distance(std::sregex_iterator(out.begin(), out.end(), rows), std::sregex_iterator()), 1)
