@@ -5,6 +5,8 @@
 
 #include "cli/commands.h"
 #include "common/atomic_file.h"
+#include "common/log.h"
+#include "distributed/world.h"
 #include "sweep/sweep.h"
 
 namespace motif::cli {
@@ -27,6 +29,14 @@ Action register_sweep(CLI::App& app) {
     auto overrides = a->sets;
     if (!a->out.empty()) overrides.push_back("out=" + a->out);
     const auto config = sweep::load_sweep_config(a->config, overrides);
+    // Under motif launch every worker takes runs of its own (through SWEEP/locks) and trains each
+    // as one process: the launcher's world is not a training world here.
+    const auto world = distributed::world_from_env();
+    if (world.distributed()) {
+      log_info("sweep: worker {} of {} (motif launch): runs are shared through the sweep folder's locks", world.rank,
+               world.world_size);
+      distributed::leave_world_env();
+    }
     sweep::SweepOptions options;
     options.dry_run = a->dry_run;
     const auto outcome = sweep::run_sweep(config, options);

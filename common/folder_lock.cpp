@@ -6,7 +6,9 @@
 
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <string>
+#include <thread>
 
 #include "common/error.h"
 #include "common/log.h"
@@ -57,6 +59,30 @@ FolderLock::~FolderLock() {
     // An unreleased record only makes the next holder print a takeover message.
   }
   ::close(fd_);  // releases the flock
+}
+
+std::unique_ptr<FolderLock> try_lock_folder(const std::string& dir, const std::string& purpose) {
+  std::filesystem::create_directories(dir);
+  try {
+    return std::make_unique<FolderLock>(dir, purpose);
+  } catch (const ConfigError&) {
+    return nullptr;  // held by another process
+  }
+}
+
+std::unique_ptr<FolderLock> wait_for_folder_lock(const std::string& dir, const std::string& purpose,
+                                                 std::chrono::milliseconds poll) {
+  std::filesystem::create_directories(dir);
+  bool said = false;
+  for (;;) {
+    try {
+      return std::make_unique<FolderLock>(dir, purpose);
+    } catch (const ConfigError& e) {
+      if (!said) log_info("waiting: {}", e.what());
+      said = true;
+    }
+    std::this_thread::sleep_for(poll);
+  }
 }
 
 }  // namespace motif

@@ -4,6 +4,8 @@
 // left in the file is named when it is taken over.
 #pragma once
 
+#include <chrono>
+#include <memory>
 #include <string>
 
 namespace motif {
@@ -21,5 +23,13 @@ class FolderLock {
  private:
   int fd_ = -1;
 };
+
+// The lock of `dir` (created if absent) when no other process holds it, else nullptr.
+std::unique_ptr<FolderLock> try_lock_folder(const std::string& dir, const std::string& purpose);
+
+// The lock of `dir` (created if absent), waiting while another process holds it (polled; the
+// holder is named in one log line).
+std::unique_ptr<FolderLock> wait_for_folder_lock(const std::string& dir, const std::string& purpose,
+                                                 std::chrono::milliseconds poll = std::chrono::milliseconds(500));
 
 }  // namespace motif

@@ -51,10 +51,18 @@ WorldInfo world_from(const std::map<std::string, std::string>& env) {
   return w;
 }
 
+namespace {
+constexpr const char* kWorldVariables[] = {"RANK", "WORLD_SIZE", "LOCAL_RANK", "LOCAL_WORLD_SIZE", "GROUP_RANK",
+                                           "MASTER_ADDR", "MASTER_PORT", "MOTIF_DIST_TIMEOUT"};
+}  // namespace
+
+void leave_world_env() {
+  for (const char* name : kWorldVariables) ::unsetenv(name);
+}
+
 WorldInfo world_from_env() {
   std::map<std::string, std::string> env;
-  for (const char* name : {"RANK", "WORLD_SIZE", "LOCAL_RANK", "LOCAL_WORLD_SIZE", "MASTER_ADDR", "MASTER_PORT",
-                           "MOTIF_DIST_TIMEOUT"}) {
+  for (const char* name : kWorldVariables) {
     if (const char* v = std::getenv(name)) env[name] = v;
   }
   return world_from(env);

@@ -31,4 +31,8 @@ WorldInfo world_from_env();
 // The same from an explicit map (tests; the launcher's own check).
 WorldInfo world_from(const std::map<std::string, std::string>& env);
 
+// Removes torchrun's variables from this process's environment, so that what it runs next (a
+// sweep's training runs under `motif launch -- sweep`) runs as one process.
+void leave_world_env();
+
 }  // namespace motif::distributed

@@ -10,8 +10,10 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
+#include <thread>
 
 #include "common/atomic_file.h"
+#include "common/folder_lock.h"
 #include "common/error.h"
 #include "common/install_paths.h"
 #include "common/hashing.h"
@@ -451,6 +453,10 @@ SweepOutcome run_sweep(const SweepConfig& c, const SweepOptions& options) {
   const train::TrainConfig base = base_train_config(c, sweep_dir + "/shards", "", std::nullopt);
   const std::string train_split = base.data.train_split;
 
+  // Workers sharing the folder prepare the data and the full shards one at a time (the first does
+  // the work, the others find it done).
+  std::unique_ptr<FolderLock> preparing;
+  if (!options.dry_run) preparing = wait_for_folder_lock(sweep_dir + "/locks/prepare", "motif sweep: preparing data");
   const auto data = load_data(c, sweep_dir, options.dry_run);
   if (data) check_splits(c, data->demos, train_split);
   const auto cells = plan_cells(c, sweep_dir, data ? &data->demos : nullptr, train_split);
@@ -508,29 +514,61 @@ SweepOutcome run_sweep(const SweepConfig& c, const SweepOptions& options) {
                     cell.representation);
     }
   }
+  preparing.reset();
 
   size_t to_do = 0;
   for (const auto& f : finished) to_do += f ? 0 : 1;
   size_t executed = 0;
   double executed_seconds = 0.0;
-  std::map<const CellPlan*, SweepCellResult> results;
-  for (size_t i = 0; i < runs.size(); ++i) {
-    const RunPlan& r = runs[i];
-    const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
-    const std::string eta = executed == 0 ? std::string("?")
-                                          : format_duration(executed_seconds / static_cast<double>(executed) *
-                                                            static_cast<double>(to_do - executed));
-    SweepRunOutcome ro{r.cell->name, r.seed, r.dir, SweepRunStatus::kSkipped, 0.0};
-    json done;
-    if (finished[i]) {
-      log_info("sweep: [{}/{}] {} seed {}: skipped, finished earlier ({}/done.json) | elapsed {} | ETA {}", i + 1,
-               runs.size(), r.cell->name, r.seed, r.dir, format_duration(elapsed), eta);
-      done = *finished[i];
-    } else {
+  // Runs are claimed through lock folders on the shared sweep folder (SWEEP/locks/<cell>-seed-<s>,
+  // common/folder_lock.h): any number of `motif sweep` processes on one --out, on one host or many
+  // sharing the filesystem, take different runs; a run whose worker died is free again at once
+  // (the kernel drops its lock) and the next worker resumes it from its checkpoint. Each worker
+  // settles the runs in order, waits for the ones others hold, and stays until all are done so it
+  // can take over a lost worker's run.
+  std::vector<std::optional<json>> settled(runs.size());
+  std::vector<SweepRunOutcome> run_outcomes(runs.size());
+  size_t settled_count = 0;
+  bool said_waiting = false;
+  auto settle = [&](size_t i, SweepRunOutcome ro, json done) {
+    run_outcomes[i] = std::move(ro);
+    settled[i] = std::move(done);
+    ++settled_count;
+  };
+  while (settled_count < runs.size()) {
+    size_t held_elsewhere = 0;
+    for (size_t i = 0; i < runs.size(); ++i) {
+      if (settled[i]) continue;
+      const RunPlan& r = runs[i];
+      SweepRunOutcome ro{r.cell->name, r.seed, r.dir, SweepRunStatus::kSkipped, 0.0};
+      const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+      const std::string eta = executed == 0 ? std::string("?")
+                                            : format_duration(executed_seconds / static_cast<double>(executed) *
+                                                              static_cast<double>(to_do - executed));
+      if (finished[i]) {
+        log_info("sweep: [{}/{}] {} seed {}: skipped, finished earlier ({}/done.json) | elapsed {} | ETA {}", i + 1,
+                 runs.size(), r.cell->name, r.seed, r.dir, format_duration(elapsed), eta);
+        settle(i, ro, *finished[i]);
+        continue;
+      }
+      const auto claim = try_lock_folder(fmt::format("{}/locks/{}-seed-{}", sweep_dir, r.cell->folder, r.seed),
+                                         "motif sweep: running this cell");
+      if (claim == nullptr) {
+        ++held_elsewhere;
+        continue;
+      }
+      if (auto marker = finished_marker(r)) {  // finished by another worker meanwhile
+        log_info("sweep: [{}/{}] {} seed {}: finished by another worker", i + 1, runs.size(), r.cell->name, r.seed);
+        settle(i, ro, *marker);
+        continue;
+      }
       log_info("sweep: [{}/{}] {} seed {}: running ({} human + {} robot training demos) | elapsed {} | ETA {}",
                i + 1, runs.size(), r.cell->name, r.seed, r.cell->counts.human_train, r.cell->counts.robot_train,
                format_duration(elapsed), eta);
       if (!r.cell->trains_on_full) {
+        // A cell's seeds share its shards: built once, under the cell's own lock.
+        const auto building = wait_for_folder_lock(fmt::format("{}/locks/{}-shards", sweep_dir, r.cell->folder),
+                                                   "motif sweep: building this cell's shards");
         ensure_shards(r.cell->train_shards, sweep_dir + "/cells/" + r.cell->folder + "/manifest.json",
                       r.cell->demos, data->root, c.shards, r.cell->representation);
       }
@@ -539,11 +577,22 @@ SweepOutcome run_sweep(const SweepConfig& c, const SweepOptions& options) {
       ro.seconds = std::chrono::duration<double>(Clock::now() - t_run).count();
       executed_seconds += ro.seconds;
       ++executed;
-      done = read_json_file(r.dir + "/done.json");
       log_info("sweep: [{}/{}] {} seed {}: {} in {}", i + 1, runs.size(), r.cell->name, r.seed, to_string(ro.status),
                format_duration(ro.seconds));
+      settle(i, ro, read_json_file(r.dir + "/done.json"));
     }
-    outcome.runs.push_back(ro);
+    if (settled_count < runs.size()) {
+      if (!said_waiting) {
+        log_info("sweep: {} run(s) held by other workers; waiting to take over any whose worker stops", held_elsewhere);
+      }
+      said_waiting = true;
+      std::this_thread::sleep_for(std::chrono::seconds(1));
+    }
+  }
+  std::map<const CellPlan*, SweepCellResult> results;
+  for (size_t i = 0; i < runs.size(); ++i) {
+    const RunPlan& r = runs[i];
+    outcome.runs.push_back(run_outcomes[i]);
     SweepCellResult& cr = results[r.cell];
     cr.name = r.cell->name;
     cr.folder = r.cell->folder;
@@ -551,7 +600,7 @@ SweepOutcome run_sweep(const SweepConfig& c, const SweepOptions& options) {
     cr.human_demos = r.cell->counts.human_train;
     cr.robot_demos = r.cell->counts.robot_train;
     cr.representation = r.cell->representation;
-    cr.seeds.push_back(result_from_marker(done));
+    cr.seeds.push_back(result_from_marker(*settled[i]));
   }
   for (const auto& cell : cells) outcome.cells.push_back(results.at(&cell));
 
@@ -565,8 +614,24 @@ SweepOutcome run_sweep(const SweepConfig& c, const SweepOptions& options) {
   d.eval = fmt::format("{} adapter, argmax (P(1) > 0.5), val split '{}', test split '{}'{}", enum_name(c.eval.adapter, kAdapterChoices),
                        c.eval.val_split, c.eval.test_split,
                        c.eval.max_items > 0 ? fmt::format(", first {} pairs", c.eval.max_items) : std::string());
-  outcome.reports = c.kind == SweepKind::kCotrain ? write_cotrain_report(outcome.cells, d, sweep_dir)
-                                        : write_representation_report(outcome.cells, d, sweep_dir);
+  // The report from every run's done.json, written once: the workers finish together (each waits for
+  // all runs), and under the report lock the first writes while the others find the marker naming
+  // the same results.
+  std::string results_key;
+  for (const auto& done : settled) results_key += done->dump() + "\n";
+  results_key = hex_hash(results_key + d.config_file + d.base_config + d.data + d.shards + d.eval);
+  const auto reporting = wait_for_folder_lock(sweep_dir + "/locks/report", "motif sweep: writing the report");
+  const std::string report_marker = sweep_dir + "/locks/report/written.json";
+  const bool written = fs::exists(report_marker) && read_json_file(report_marker).value("results", "") == results_key &&
+                       fs::exists(sweep_dir + (c.kind == SweepKind::kCotrain ? "/cotrain.md" : "/representations.md"));
+  if (written) {
+    outcome.reports = report_paths(c.kind == SweepKind::kCotrain, sweep_dir);
+    log_info("sweep: the report of these results is already written (by another worker)");
+  } else {
+    outcome.reports = c.kind == SweepKind::kCotrain ? write_cotrain_report(outcome.cells, d, sweep_dir)
+                                                    : write_representation_report(outcome.cells, d, sweep_dir);
+    write_text_atomically(report_marker, json{{"results", results_key}}.dump(2) + "\n");
+  }
   log_info("sweep: done in {} ({} runs run, {} skipped) -> {}",
            format_duration(std::chrono::duration<double>(Clock::now() - t0).count()), executed,
            runs.size() - executed, fmt::join(outcome.reports, ", "));

@@ -122,16 +122,22 @@ std::vector<std::string> write_cotrain_report(const std::vector<SweepCellResult>
   md += "\n| training data | human demos | robot demos |\n| :--- | ---: | ---: |\n";
   for (const auto& c : cells) md += fmt::format("| {} | {} | {} |\n", c.name, c.human_demos, c.robot_demos);
   md += "\n" + setup_lines(description);
-  const std::string md_path = sweep_dir + "/cotrain.md";
-  const std::string json_path = sweep_dir + "/cotrain.json";
+  const auto paths = report_paths(true, sweep_dir);
+  const std::string &md_path = paths[0], &json_path = paths[1], &val_png = paths[2], &test_png = paths[3];
   write_text_atomically(md_path, md);
   nlohmann::json j = {{"kind", "cotrain"}, {"setup", description_json(description)}, {"cells", cells_json(cells)}};
   write_text_atomically(json_path, j.dump(2) + "\n");
-  const std::string val_png = sweep_dir + "/cotrain_val.png";
-  const std::string test_png = sweep_dir + "/cotrain_test.png";
   eval::plot_sweep(table, "val", val_png);
   eval::plot_sweep(table, "test", test_png);
-  return {md_path, json_path, val_png, test_png};
+  return paths;
+}
+
+std::vector<std::string> report_paths(bool cotrain, const std::string& sweep_dir) {
+  if (cotrain) {
+    return {sweep_dir + "/cotrain.md", sweep_dir + "/cotrain.json", sweep_dir + "/cotrain_val.png",
+            sweep_dir + "/cotrain_test.png"};
+  }
+  return {sweep_dir + "/representations.md", sweep_dir + "/representations.json"};
 }
 
 std::vector<std::string> write_representation_report(const std::vector<SweepCellResult>& cells,
@@ -151,13 +157,13 @@ std::vector<std::string> write_representation_report(const std::vector<SweepCell
       seeds_note(cells));
   md += eval::representation_markdown(rows);
   md += "\n" + setup_lines(description);
-  const std::string md_path = sweep_dir + "/representations.md";
-  const std::string json_path = sweep_dir + "/representations.json";
+  const auto paths = report_paths(false, sweep_dir);
+  const std::string &md_path = paths[0], &json_path = paths[1];
   write_text_atomically(md_path, md);
   nlohmann::json j = {{"kind", "representations"}, {"setup", description_json(description)},
                       {"cells", cells_json(cells)}};
   write_text_atomically(json_path, j.dump(2) + "\n");
-  return {md_path, json_path};
+  return paths;
 }
 
 }  // namespace motif::sweep

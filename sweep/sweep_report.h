@@ -50,6 +50,9 @@ std::vector<std::string> write_cotrain_report(const std::vector<SweepCellResult>
                                               const SweepDescription& description,
                                               const std::string& sweep_dir);
 
+// The paths the report of a co-training (or representation) sweep is written to.
+std::vector<std::string> report_paths(bool cotrain, const std::string& sweep_dir);
+
 // SWEEP/representations.{md,json}; returns the paths.
 std::vector<std::string> write_representation_report(const std::vector<SweepCellResult>& cells,
                                                      const SweepDescription& description,

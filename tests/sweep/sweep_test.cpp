@@ -140,5 +140,53 @@ TEST_F(SweepTest, UnfinishedCellIsRedoneAndChangedConfigRefused) {
   EXPECT_THAT(log, HasSubstr("done.json: this run was finished with another configuration"));
 }
 
+// Two workers on one sweep folder (`motif launch --nproc-per-node 2 -- sweep`): each run is trained
+// by exactly one of them, both finish, and the report is written once and is the one-worker
+// sweep's, byte for byte.
+TEST_F(SweepTest, TwoWorkersShareTheRunsAndWriteTheOneWorkerReport) {
+  std::string log;
+  ASSERT_EQ(sweep_command("", &log), 0) << log;
+  const auto one_md = read_text_file(sweep + "/cotrain.md"), one_json = read_text_file(sweep + "/cotrain.json");
+  fs::remove_all(sweep);
+  ASSERT_EQ(test::run_command(fmt::format("{} launch --nproc-per-node 2 --all-ranks --master-port {} -- sweep --config {}",
+                                          test::motif_binary(), test::free_port(), config),
+                              &log),
+            0)
+      << log;
+  const auto count = [&](const std::string& what) {
+    size_t n = 0;
+    for (size_t at = log.find(what); at != std::string::npos; at = log.find(what, at + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(count("human only seed 0: running"), 1u) << log;
+  EXPECT_EQ(count("robot only 4 seed 0: running"), 1u) << log;
+  EXPECT_EQ(count("(motif launch): runs are shared through the sweep folder's locks"), 2u) << log;
+  EXPECT_EQ(count("the report of these results is already written"), 1u) << "written by one worker only\n" << log;
+  EXPECT_EQ(read_text_file(sweep + "/cotrain.md"), one_md);
+  EXPECT_EQ(read_text_file(sweep + "/cotrain.json"), one_json);
+}
+
+// A worker killed in the middle of a run: the next worker resumes that run from its checkpoint and
+// skips what was finished.
+TEST_F(SweepTest, AKilledWorkersRunIsResumedByTheNext) {
+  const std::string longer = "--set run.overrides.train.max_steps=60 --set run.overrides.checkpoint.every_steps=5";
+  const auto cmd = fmt::format("{} sweep --config {} {}", test::motif_binary(), config, longer);
+  // Kill the first worker once the first run has an intact checkpoint (a state.json is written last,
+  // and keep-last-N prunes an old one only after a newer one is complete).
+  const auto first = sweep + "/cells/human-only/seed-0";
+  std::string log;
+  test::run_command(fmt::format("bash -c '{} > {}/killed.log 2>&1 & pid=$!; "
+                                "for i in $(seq 1 3000); do ls {}/checkpoints/step-*/state.json > /dev/null 2>&1 && break; "
+                                "sleep 0.01; done; kill -9 $pid; wait $pid'",
+                                cmd, dir, first),
+                    &log);
+  ASSERT_TRUE(fs::exists(first + "/checkpoints")) << read_text_file(dir + "/killed.log");
+  ASSERT_FALSE(fs::exists(first + "/done.json")) << "the worker was killed before it finished the run";
+  ASSERT_EQ(test::run_command(cmd, &log), 0) << log;
+  EXPECT_THAT(log, HasSubstr("run: human only seed 0: resumed"));
+  EXPECT_TRUE(fs::exists(first + "/done.json"));
+  EXPECT_TRUE(fs::exists(sweep + "/cotrain.md"));
+}
+
 }  // namespace
 }  // namespace motif::sweep
