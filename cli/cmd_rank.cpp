@@ -16,6 +16,7 @@
 #include "common/error.h"
 #include "common/output_policy.h"
 #include "common/log.h"
+#include "distributed/process_group.h"
 #include "eval/detector.h"
 #include "eval/ranking.h"
 
@@ -80,6 +81,10 @@ Action register_rank(CLI::App& app) {
     if (o->top < 0) throw ConfigError(fmt::format("rank: --top {} must be positive", o->top));
     if (!o->out.empty()) check_output_file(o->out, {o->demos});
     const auto candidates = list_candidates(o->demos);
+    // Under motif launch (WORLD_SIZE > 1) rank r renders and scores batches r, r + w, …; rank 0
+    // gathers the rows and writes (the ranking is a total order, so it is the one-process one).
+    const auto world = distributed::world_from_env();
+    const auto group = world.distributed() ? distributed::connect(world) : nullptr;
     auto session = open_detector(*det);
     InputRenderer renderer(resolve_scoring_inputs(session, *in));
     log_info("rank: {} candidates in {} ({})", candidates.size(), o->demos, renderer.inputs().origin);
@@ -89,7 +94,8 @@ Action register_rank(CLI::App& app) {
     const auto t0 = std::chrono::steady_clock::now();
     auto last_report = t0;
     const auto total = static_cast<int64_t>(candidates.size());
-    for (int64_t from = 0; from < total; from += in->batch_size) {
+    for (int64_t from = 0, batch_index = 0; from < total; from += in->batch_size, ++batch_index) {
+      if (batch_index % world.world_size != world.rank) continue;  // another rank's batch
       std::vector<train::Example> batch;
       std::vector<Candidate> items;
       for (int64_t i = from; i < std::min(total, from + in->batch_size); ++i) {
@@ -123,6 +129,19 @@ Action register_rank(CLI::App& app) {
                  static_cast<double>(total - done) / std::max(rate, 1e-9));
         last_report = now;
       }
+    }
+    if (group != nullptr) {
+      std::vector<eval::RankedCandidate> all;
+      for (const auto& part : group->all_gather_bytes("rank/rows", eval::candidates_to_json(rows))) {
+        for (auto& c : eval::candidates_from_json(part)) all.push_back(std::move(c));
+      }
+      int64_t all_skipped = 0;
+      for (const auto& part : group->all_gather_bytes("rank/skipped", std::to_string(skipped))) {
+        all_skipped += std::stoll(part);
+      }
+      rows = std::move(all);
+      skipped = all_skipped;
+      if (world.rank != 0) return;
     }
     if (rows.empty()) throw DataError(fmt::format("rank: none of the {} candidates in '{}' could be scored", total, o->demos));
 

@@ -1,5 +1,7 @@
 #include "eval/ranking.h"
 
+#include <nlohmann/json.hpp>
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -46,6 +48,26 @@ std::string ranking_csv(const std::vector<RankedCandidate>& ranked) {
   for (const auto& r : ranked) {
     out += fmt::format("{},{},{:.17g},{:.17g},{},{},{}\n", r.rank_p1, csv_field(r.name), r.p1, r.logit_diff, r.rank_logit,
                        r.is_demo ? "demo" : "image", csv_field(r.path));
+  }
+  return out;
+}
+
+std::string candidates_to_json(const std::vector<RankedCandidate>& candidates) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& c : candidates) rows.push_back({c.name, c.path, c.is_demo, c.p1, c.logit_diff});
+  return rows.dump();
+}
+
+std::vector<RankedCandidate> candidates_from_json(const std::string& text) {
+  std::vector<RankedCandidate> out;
+  for (const auto& row : nlohmann::json::parse(text)) {
+    RankedCandidate c;
+    c.name = row.at(0).get<std::string>();
+    c.path = row.at(1).get<std::string>();
+    c.is_demo = row.at(2).get<bool>();
+    c.p1 = row.at(3).get<double>();
+    c.logit_diff = row.at(4).get<double>();
+    out.push_back(std::move(c));
   }
   return out;
 }

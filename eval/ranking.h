@@ -28,4 +28,8 @@ std::string ranking_markdown(const std::vector<RankedCandidate>& ranked);
 // rank,demo,p1,logit_diff,rank_logit_diff,kind,path (full precision; kind is demo or image)
 std::string ranking_csv(const std::vector<RankedCandidate>& ranked);
 
+// Scored candidates as JSON text and back, doubles exact (data-parallel `rank` gathers them).
+std::string candidates_to_json(const std::vector<RankedCandidate>& candidates);
+std::vector<RankedCandidate> candidates_from_json(const std::string& text);
+
 }  // namespace motif::eval

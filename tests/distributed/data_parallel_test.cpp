@@ -184,10 +184,10 @@ TEST(DataParallel, AWorkerThatNeverArrivesTimesOut) {
   EXPECT_THAT(out, HasSubstr("did not complete within 3 s (MOTIF_DIST_TIMEOUT)"));
 }
 
-// Distributed eval over shards: ranks score disjoint batches, rank 0 writes; every report file is
-// byte-identical to one process's (at the same threads per process: the batches, and so the
-// products, are the same).
-TEST(DataParallel, EvalOverShardsWritesTheOneProcessReports) {
+// Distributed eval over shards and rank over demo folders: ranks score disjoint batches, rank 0
+// writes; every output file is byte-identical to one process's (at the same threads per process:
+// the batches, and so the products, are the same).
+TEST(DataParallel, EvalAndRankWriteTheOneProcessOutputs) {
   const auto dir = test::temp_dir("dp_eval");
   std::string out;
   ASSERT_EQ(test::run_command(test::motif_binary() + " " + train_args(dir + "/run", 8, "--set train.max_steps=2"), &out), 0)
@@ -204,6 +204,17 @@ TEST(DataParallel, EvalOverShardsWritesTheOneProcessReports) {
   const auto one = test::snapshot(dir + "/one"), two = test::snapshot(dir + "/two");
   ASSERT_GT(one.size(), 5u);
   EXPECT_EQ(one, two);
+
+  const auto demos = fs::path(test::SynthShards::path()).parent_path().string() + "/synth/demos";
+  const auto rank = fmt::format("rank --run {}/run --task 'brush the hair' --motion 'move downward' --demos {} "
+                                "--batch-size 8",
+                                dir, demos);
+  ASSERT_EQ(test::run_command(fmt::format("MOTIF_THREADS=1 {} {} --out {}/one.csv", test::motif_binary(), rank, dir), &out), 0)
+      << out;
+  ASSERT_EQ(test::run_command(launch(2, rank + " --out " + dir + "/two.csv"), &out), 0) << out;
+  EXPECT_THAT(out, HasSubstr("scored: 40 of 40"));
+  EXPECT_EQ(test::read_file(dir + "/two.csv"), test::read_file(dir + "/one.csv"));
+  EXPECT_GT(test::read_file(dir + "/one.csv").size(), 40u * 20u);
 }
 
 TEST(DataParallel, TheEnvironmentIsCheckedVariableByVariable) {
