@@ -24,7 +24,8 @@ train::InRunEvaluator shard_evaluator() {
     const auto& cfg = session.config;
     const auto t0 = std::chrono::steady_clock::now();
     auto records = evaluate_shards(session.model, *session.builder, cfg.data.shards, cfg.eval.split,
-                                   cfg.eval.batch_size, cfg.eval.max_items, {}, features, cfg.eval.shared_prefix);
+                                   cfg.eval.batch_size, cfg.eval.max_items, {}, features, cfg.eval.shared_prefix,
+                                   session.world);
     if (records.empty()) {
       log_warn("eval: no \"{}\" pairs in {}; skipped", cfg.eval.split, cfg.data.shards);
       return std::nullopt;

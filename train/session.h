@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "distributed/process_group.h"
 #include "lora/adapter.h"
 #include "model/llava.h"
 #include "processor/tokenizer.h"
@@ -26,6 +27,10 @@ struct Session {
 
   // (name, tensor) of everything that trains: adapter keys for LoRA, canonical names otherwise.
   std::vector<std::pair<std::string, at::Tensor>> trainable;
+
+  // The data-parallel world a training session runs in (null: one process); the in-run
+  // evaluation splits its batches over it.
+  distributed::ProcessGroup* world = nullptr;
 };
 
 // Builds the model; with `adapter_dir` the adapter is loaded instead of freshly injected.

@@ -42,6 +42,7 @@ class Trainer {
   Trainer(TrainConfig config, std::string run_dir, InRunEvaluator evaluate, distributed::ProcessGroup* group)
       : session_(open_session(config)), run_dir_(std::move(run_dir)), evaluate_(std::move(evaluate)), group_(group) {
     // Each rank its own dropout stream; rank 0's (and a single process's) is the seed's.
+    session_.world = group_;
     at::manual_seed(session_.config.train.seed + static_cast<uint64_t>(rank()));
     select_trainable(session_);
     optimizer_ = std::make_unique<TrainingOptimizer>(session_, cfg().optim);

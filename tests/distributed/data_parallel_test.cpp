@@ -217,6 +217,31 @@ TEST(DataParallel, EvalAndRankWriteTheOneProcessOutputs) {
   EXPECT_GT(test::read_file(dir + "/one.csv").size(), 40u * 20u);
 }
 
+// In-run evaluation under data-parallel training splits its batches over the ranks and records the
+// one-process metrics. The learning rates are ~0, so the two runs evaluate the same weights.
+TEST(DataParallel, InRunEvaluationSplitsItsBatchesAndRecordsTheOneProcessMetrics) {
+  const auto dir = test::temp_dir("dp_in_run_eval");
+  const std::string extra =
+      "--set eval.enabled=true --set eval.every_steps=3 --set eval.batch_size=4 --set optim.lr=1e-30 "
+      "--set optim.projector_lr=1e-30";
+  std::string out;
+  ASSERT_EQ(test::run_command("MOTIF_THREADS=1 " + test::motif_binary() + " " + train_args(dir + "/one", 8, extra), &out), 0)
+      << out;
+  ASSERT_EQ(test::run_command(launch(2, train_args(dir + "/two", 4, extra), "", "--all-ranks"), &out), 0) << out;
+  EXPECT_THAT(out, ::testing::ContainsRegex("\\[rank 1\\] info: eval val: rank 1 of 2 scored [1-9][0-9]* of 12 pairs"));
+  auto eval_lines = [](const std::string& run) {
+    std::vector<std::string> lines;
+    std::ifstream in(run + "/metrics.jsonl");
+    for (std::string line; std::getline(in, line);) {
+      if (line.find("\"eval_split\"") != std::string::npos) lines.push_back(line);
+    }
+    return lines;
+  };
+  const auto one = eval_lines(dir + "/one");
+  EXPECT_EQ(one.size(), 2u);
+  EXPECT_EQ(eval_lines(dir + "/two"), one);
+}
+
 TEST(DataParallel, TheEnvironmentIsCheckedVariableByVariable) {
   using distributed::world_from;
   EXPECT_FALSE(world_from({}).distributed());
