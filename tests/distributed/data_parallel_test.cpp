@@ -242,6 +242,29 @@ TEST(DataParallel, InRunEvaluationSplitsItsBatchesAndRecordsTheOneProcessMetrics
   EXPECT_EQ(eval_lines(dir + "/two"), one);
 }
 
+// SIGTERM to the launcher reaches every worker: they stop, none is left running, and launch
+// exits non-zero naming the signal.
+TEST(DataParallel, LaunchForwardsSigtermToItsWorkers) {
+  const auto dir = test::temp_dir("dp_sigterm");
+  const auto run = launch(2, train_args(dir + "/run", 4, "--set train.max_steps=100000 --set checkpoint.every_steps=0"));
+  std::string out;
+  const auto t0 = std::chrono::steady_clock::now();
+  test::run_command(fmt::format("bash -c '{} > {}/launch.log 2>&1 & pid=$!; "
+                                "for i in $(seq 1 600); do grep -q \"step 2/\" {}/launch.log && break; sleep 0.1; done; "
+                                "kill -TERM $pid; wait $pid; echo $? > {}/status'",
+                                run, dir, dir, dir),
+                    &out);
+  EXPECT_LT(seconds_since(t0), 60.0);
+  const auto log = test::read_file(dir + "/launch.log");
+  EXPECT_THAT(log, HasSubstr("step 2/100000")) << "the workers were training";
+  EXPECT_THAT(log, HasSubstr("launch: stopped by signal 15 (SIGTERM); forwarded to the workers")) << log;
+  EXPECT_NE(test::read_file(dir + "/status"), "0\n");
+  std::string left;
+  // "[-]-out": the regex matches the workers' "--out DIR/run" but not this shell's own command line.
+  test::run_command(fmt::format("pgrep -f -- '[-]-out {}/run' || true", dir), &left);
+  EXPECT_EQ(left, "") << "no worker outlives the launcher";
+}
+
 TEST(DataParallel, TheEnvironmentIsCheckedVariableByVariable) {
   using distributed::world_from;
   EXPECT_FALSE(world_from({}).distributed());
