@@ -461,7 +461,7 @@ std::vector<BenchResult> run_bench(const BenchConfig& bench_config, const BenchO
     r.peak_between_steps = world * peak_between;
     r.peak_between_min = world * *std::min_element(round_peaks.begin(), round_peaks.end());
     r.peak_between_max = world * *std::max_element(round_peaks.begin(), round_peaks.end());
-    r.peak_fraction = r.achieved_gflops / peak_between;
+    r.peak_fraction = r.achieved_gflops / r.peak_between_steps;  // both the world's
     r.peak_rss_mb = peak_rss_mb();
     if (opt.world != nullptr) {
       r.probe_bytes = kProbeBytes;

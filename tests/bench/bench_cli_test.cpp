@@ -208,6 +208,13 @@ TEST(BenchCli, DataParallelTrainingReportsTheAllReduce) {
   const std::regex rows("\\| samples/s \\(prompts\\) \\|");
   EXPECT_EQ(std::distance(std::sregex_iterator(out.begin(), out.end(), rows), std::sregex_iterator()), 1)
       << "one report, rank 0's";
+  // The share of the peak is the world's achieved rate over the world's peak (rank 0's × 2).
+  std::smatch peak, achieved;
+  ASSERT_TRUE(std::regex_search(out, peak, std::regex("peak between the steps \\(ratios use it\\): ([0-9.]+) GFLOP/s")))
+      << out;
+  ASSERT_TRUE(std::regex_search(out, achieved, std::regex("\\| achieved \\| ([0-9.]+) GFLOP/s = ([0-9.]+)% of")))
+      << out;
+  EXPECT_NEAR(std::stod(achieved[2]), 100 * std::stod(achieved[1]) / std::stod(peak[1]), 0.2) << out;
 }
 
 TEST(BenchCli, UnknownModeIsAClearError) {
