@@ -234,9 +234,7 @@ class VariantRunner {
     r.cached_features = maker_->cached_features();
     if (r.cached_features) r.flops.vision = 0;  // the tower does not run
     if (train_ && opt.world != nullptr) {
-      std::vector<at::Tensor> parameters;
-      for (auto& [name, t] : session_.trainable) parameters.push_back(t);
-      averager_ = std::make_unique<train::GradientAverager>(*opt.world, std::move(parameters));
+      averager_ = std::make_unique<train::GradientAverager>(*opt.world, session_.trainable);
       r.world_size = opt.world->size();
       r.all_reduce_bytes = averager_->bytes_per_step();
     }
@@ -350,14 +348,10 @@ std::vector<std::string> split_modes(const std::string& list) {
   return out;
 }
 
-}  // namespace
-
-namespace {
-
-// Seconds one all-reduce of `bytes` of fp32 takes in GradientAverager's 25 MB buckets (the best
-// of 3), on every rank.
+// Seconds one all-reduce of `bytes` of fp32 takes in GradientAverager's buckets (the best of 3),
+// on every rank.
 double time_all_reduce(distributed::ProcessGroup& group, int64_t bytes) {
-  constexpr int64_t kBucket = int64_t{25} << 20;
+  constexpr int64_t kBucket = train::kGradientBucketBytes;
   std::vector<at::Tensor> buckets;
   for (int64_t left = bytes; left > 0; left -= kBucket) buckets.push_back(at::ones({std::min(left, kBucket) / 4}));
   double best = 1e30;

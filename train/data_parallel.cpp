@@ -47,23 +47,28 @@ void verify_same_start(distributed::ProcessGroup& group, const StartFingerprint&
   }
 }
 
-GradientAverager::GradientAverager(distributed::ProcessGroup& group, std::vector<at::Tensor> parameters,
+GradientAverager::GradientAverager(distributed::ProcessGroup& group,
+                                   const std::vector<std::pair<std::string, at::Tensor>>& trainable,
                                    int64_t bucket_bytes)
-    : group_(group), parameters_(std::move(parameters)) {
+    : group_(group) {
+  for (const auto& [name, t] : trainable) parameters_.push_back(t);
+  auto close = [&](size_t first, size_t last, int64_t elements) {
+    const bool carries_loss = last == parameters_.size();
+    buckets_.push_back({first, last, at::empty({elements + (carries_loss ? 1 : 0)}, at::TensorOptions().dtype(at::kFloat))});
+    bytes_ += buckets_.back().flat.numel() * 4;
+  };
   size_t first = 0;
-  int64_t in_bucket = 0;
+  int64_t in_bucket = 0;  // elements
   for (size_t i = 0; i < parameters_.size(); ++i) {
-    const int64_t b = parameters_[i].numel() * 4;
-    if (in_bucket > 0 && in_bucket + b > bucket_bytes) {
-      buckets_.emplace_back(first, i);
+    const int64_t n = parameters_[i].numel();
+    if (in_bucket > 0 && (in_bucket + n) * 4 > bucket_bytes) {
+      close(first, i, in_bucket);
       first = i;
       in_bucket = 0;
     }
-    in_bucket += b;
-    bytes_ += b;
+    in_bucket += n;
   }
-  buckets_.emplace_back(first, parameters_.size());  // the last bucket also carries the loss
-  bytes_ += 4;
+  close(first, parameters_.size(), in_bucket);  // the last bucket also carries the loss
 }
 
 double GradientAverager::average(double loss) {
@@ -71,12 +76,7 @@ double GradientAverager::average(double loss) {
   at::NoGradGuard no_grad;
   const double world = static_cast<double>(group_.size());
   double mean_loss = loss;
-  for (size_t k = 0; k < buckets_.size(); ++k) {
-    const auto [first, last] = buckets_[k];
-    const bool carries_loss = k + 1 == buckets_.size();
-    int64_t n = carries_loss ? 1 : 0;
-    for (size_t i = first; i < last; ++i) n += parameters_[i].numel();
-    auto flat = at::empty({n}, at::TensorOptions().dtype(at::kFloat));
+  for (auto& [first, last, flat] : buckets_) {
     int64_t offset = 0;
     for (size_t i = first; i < last; ++i) {
       const auto& p = parameters_[i];
@@ -88,6 +88,7 @@ double GradientAverager::average(double loss) {
       }
       offset += p.numel();
     }
+    const bool carries_loss = last == parameters_.size();
     if (carries_loss) flat[offset] = static_cast<float>(loss);
     std::vector<at::Tensor> one{flat};
     group_.all_reduce_sum(one);

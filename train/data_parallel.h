@@ -38,10 +38,15 @@ std::string tensors_hash(const std::vector<std::pair<std::string, at::Tensor>>& 
 // rank naming the first rank and field that differ.
 void verify_same_start(distributed::ProcessGroup& group, const StartFingerprint& mine);
 
+// Gradients travel in fp32 buckets of at most this many bytes (DDP's default bucket size).
+inline constexpr int64_t kGradientBucketBytes = int64_t{25} << 20;
+
 class GradientAverager {
  public:
-  GradientAverager(distributed::ProcessGroup& group, std::vector<at::Tensor> parameters,
-                   int64_t bucket_bytes = int64_t{25} << 20);
+  // `trainable`: (name, parameter) as Session::trainable. The buckets are allocated once, here.
+  GradientAverager(distributed::ProcessGroup& group,
+                   const std::vector<std::pair<std::string, at::Tensor>>& trainable,
+                   int64_t bucket_bytes = kGradientBucketBytes);
   // Every parameter's gradient becomes its mean over the ranks (an absent gradient counts as
   // zeros); returns the ranks' mean of `loss`.
   double average(double loss);
@@ -52,7 +57,11 @@ class GradientAverager {
  private:
   distributed::ProcessGroup& group_;
   std::vector<at::Tensor> parameters_;
-  std::vector<std::pair<size_t, size_t>> buckets_;  // [first, last) parameter indices
+  struct Bucket {
+    size_t first = 0, last = 0;  // [first, last) parameter indices
+    at::Tensor flat;             // fp32: their gradients in order (+ the loss in the last bucket)
+  };
+  std::vector<Bucket> buckets_;
   int64_t bytes_ = 0;
   double seconds_ = 0.0;
 };

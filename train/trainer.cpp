@@ -62,11 +62,7 @@ class Trainer {
     MOTIF_CHECK(stream_->size() > 0, "{}: no \"{}\" {} in the shards", cfg().data.shards,
                 cfg().data.train_split, groups() ? "groups" : "pairs");
     steps_per_epoch_ = std::max<int64_t>(1, stream_->size() / per_step);  // the rank's share of the stream
-    if (group_ != nullptr) {
-      std::vector<at::Tensor> parameters;
-      for (auto& [name, t] : session_.trainable) parameters.push_back(t);
-      averager_ = std::make_unique<GradientAverager>(*group_, std::move(parameters));
-    }
+    if (group_ != nullptr) averager_ = std::make_unique<GradientAverager>(*group_, session_.trainable);
     total_steps_ = cfg().train.max_steps > 0 ? cfg().train.max_steps : cfg().train.epochs * steps_per_epoch_;
   }
 
