@@ -48,11 +48,10 @@ Action register_bench(CLI::App& app) {
   return [a] {
     const auto config = bench::load_bench_config(a->config, a->sets);
     // Under motif launch (WORLD_SIZE > 1) training steps average their gradients over the ranks.
-    const auto world = distributed::world_from_env();
-    const auto group = world.distributed() ? distributed::connect(world) : nullptr;
+    const auto group = distributed::join_world();
     a->options.world = group.get();
     const auto result = bench::run_bench(config, a->options);
-    if (world.rank == 0) {
+    if (group == nullptr || group->rank() == 0) {
       std::printf("%s", bench::bench_report(result).c_str());
       std::fflush(stdout);
     }

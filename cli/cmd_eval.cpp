@@ -91,11 +91,10 @@ Action register_eval(CLI::App& app) {
       }
     }
     // Under motif launch (WORLD_SIZE > 1) the shards' batches are split over the ranks.
-    const auto world = distributed::world_from_env();
-    if (world.distributed() && questions->count() > 0) {
+    if (distributed::world_from_env().distributed() && questions->count() > 0) {
       throw ConfigError("eval --questions runs in one process (no data-parallel split); start it without motif launch");
     }
-    const auto group = world.distributed() ? distributed::connect(world) : nullptr;
+    const auto group = distributed::join_world();
     req->group = group.get();
     const std::string model_id = detector_name(*det);
     auto session = open_detector(*det);
@@ -118,7 +117,7 @@ Action register_eval(CLI::App& app) {
       req->model_id = model_id;
       table = eval::run_evaluation(session, *req);
     }
-    if (world.rank != 0) return;  // rank 0 reports
+    if (group != nullptr && group->rank() != 0) return;  // rank 0 reports
     std::printf("%s\n", eval::metrics_markdown(table).c_str());
     std::printf("reports: %s/%s.{md,csv,json}, %s/pr_%s.png, answers: %s/answers_%s.jsonl\n", req->out_dir.c_str(),
                 name.c_str(), req->out_dir.c_str(), name.c_str(), req->out_dir.c_str(), name.c_str());

@@ -83,8 +83,8 @@ Action register_rank(CLI::App& app) {
     const auto candidates = list_candidates(o->demos);
     // Under motif launch (WORLD_SIZE > 1) rank r renders and scores batches r, r + w, …; rank 0
     // gathers the rows and writes (the ranking is a total order, so it is the one-process one).
-    const auto world = distributed::world_from_env();
-    const auto group = world.distributed() ? distributed::connect(world) : nullptr;
+    const auto group = distributed::join_world();
+    const int rank = group != nullptr ? group->rank() : 0, world_size = group != nullptr ? group->size() : 1;
     auto session = open_detector(*det);
     InputRenderer renderer(resolve_scoring_inputs(session, *in));
     log_info("rank: {} candidates in {} ({})", candidates.size(), o->demos, renderer.inputs().origin);
@@ -95,7 +95,7 @@ Action register_rank(CLI::App& app) {
     auto last_report = t0;
     const auto total = static_cast<int64_t>(candidates.size());
     for (int64_t from = 0, batch_index = 0; from < total; from += in->batch_size, ++batch_index) {
-      if (batch_index % world.world_size != world.rank) continue;  // another rank's batch
+      if (batch_index % world_size != rank) continue;  // another rank's batch
       std::vector<train::Example> batch;
       std::vector<Candidate> items;
       for (int64_t i = from; i < std::min(total, from + in->batch_size); ++i) {
@@ -141,7 +141,7 @@ Action register_rank(CLI::App& app) {
       }
       rows = std::move(all);
       skipped = all_skipped;
-      if (world.rank != 0) return;
+      if (rank != 0) return;
     }
     if (rows.empty()) throw DataError(fmt::format("rank: none of the {} candidates in '{}' could be scored", total, o->demos));
 

@@ -200,4 +200,9 @@ std::unique_ptr<ProcessGroup> connect(const WorldInfo& world) {
   return std::make_unique<GlooProcessGroup>(world);
 }
 
+std::unique_ptr<ProcessGroup> join_world() {
+  const auto world = world_from_env();
+  return world.distributed() ? connect(world) : nullptr;
+}
+
 }  // namespace motif::distributed

@@ -40,4 +40,7 @@ class ProcessGroup {
 // Connects this process to its world (blocks until every rank has arrived or the timeout passed).
 std::unique_ptr<ProcessGroup> connect(const WorldInfo& world);
 
+// The world of torchrun's variables (world_from_env), connected; nullptr for one process.
+std::unique_ptr<ProcessGroup> join_world();
+
 }  // namespace motif::distributed

@@ -36,7 +36,7 @@ WorldInfo world_from(const std::map<std::string, std::string>& env) {
   }
   w.local_world_size = static_cast<int>(parse_int(env, "LOCAL_WORLD_SIZE", 1, 1, kMaxWorld));
   w.local_rank = static_cast<int>(parse_int(env, "LOCAL_RANK", 0, 0, kMaxWorld));
-  if (w.local_rank >= std::max(w.local_world_size, 1) && env.count("LOCAL_WORLD_SIZE") != 0) {
+  if (w.local_rank >= w.local_world_size && env.count("LOCAL_WORLD_SIZE") != 0) {
     throw ConfigError(fmt::format("environment LOCAL_RANK={} is not below LOCAL_WORLD_SIZE={}", w.local_rank,
                                   w.local_world_size));
   }

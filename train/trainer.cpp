@@ -499,13 +499,6 @@ void check_fresh_run_folder(const std::string& dir) {
 
 }  // namespace
 
-// The data-parallel world from torchrun's environment variables; none for one process.
-std::unique_ptr<distributed::ProcessGroup> join_world() {
-  const auto world = distributed::world_from_env();
-  if (!world.distributed()) return nullptr;
-  return distributed::connect(world);
-}
-
 TrainResult run_training(const TrainConfig& config, const InRunEvaluator& evaluate) {
   if (config.data.shards.empty()) {
     throw ConfigError(fmt::format("{}: data.shards: folder of shards (motif build-shards) is required for "
@@ -513,7 +506,7 @@ TrainResult run_training(const TrainConfig& config, const InRunEvaluator& evalua
   }
   const auto& dir = config.output_dir;
   const auto recorded = with_absolute_paths(config);
-  const auto group = join_world();
+  const auto group = distributed::join_world();
   if (group != nullptr && group->rank() != 0) {  // rank 0 owns the run folder; the others only read it
     Trainer trainer(recorded, dir, checked_evaluator(recorded, dir, evaluate), group.get());
     return trainer.run();
@@ -534,7 +527,7 @@ TrainResult resume_training(const std::string& resume_dir, const InRunEvaluator&
     throw ConfigError(fmt::format("--resume {}: no config.yaml there (not a run folder, or a run that never started: "
                                   "start it with train --config … --out {})", resume_dir, resume_dir));
   }
-  const auto group = join_world();
+  const auto group = distributed::join_world();
   std::optional<FolderLock> lock;  // rank 0 holds the run folder's lock
   if (group == nullptr || group->rank() == 0) lock.emplace(resume_dir, "motif train --resume");
   auto config = load_train_config(resume_dir + "/config.yaml");
