@@ -208,16 +208,17 @@ class Trainer {
     const auto t0 = Clock::now();
     const int64_t start_step = step_;
     double loss_value = 0.0;
-    if (group_ != nullptr) {
-      log_info("training {} steps ({} per epoch), batch {} x accum {} x {} ranks = global batch {}, {} trainable "
-               "tensors, gradients all-reduced in {} bucket(s) of {}", total_steps_, steps_per_epoch_,
-               cfg().train.batch_size, cfg().train.grad_accum, world_size(),
-               cfg().train.batch_size * cfg().train.grad_accum * world_size(), session_.trainable.size(),
-               averager_->buckets(), format_byte_size(static_cast<uint64_t>(averager_->bytes_per_step())));
-    } else {
-      log_info("training {} steps ({} per epoch), batch {} x accum {}, {} trainable tensors", total_steps_,
-               steps_per_epoch_, cfg().train.batch_size, cfg().train.grad_accum, session_.trainable.size());
-    }
+    const std::string ranks =
+        averager_ ? fmt::format(" x {} ranks = global batch {}", world_size(),
+                                cfg().train.batch_size * cfg().train.grad_accum * world_size())
+                  : std::string();
+    const std::string buckets =
+        averager_ ? fmt::format(", gradients all-reduced in {} bucket(s) of {}", averager_->buckets(),
+                                format_byte_size(static_cast<uint64_t>(averager_->bytes_per_step())))
+                  : std::string();
+    log_info("training {} steps ({} per epoch), batch {} x accum {}{}, {} trainable tensors{}", total_steps_,
+             steps_per_epoch_, cfg().train.batch_size, cfg().train.grad_accum, ranks, session_.trainable.size(),
+             buckets);
     while (step_ < total_steps_) {
       optimizer_->set_lr_multiplier(
           lr_multiplier(cfg().schedule.name, step_, total_steps_, cfg().schedule.warmup_ratio));
