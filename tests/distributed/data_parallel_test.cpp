@@ -76,9 +76,14 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }
 
 // (a) Over the same items (rank r takes items r, r + 2, …; one process takes them all in order),
-// the losses agree to 2e-6 relative and the adapters to 1e-5 of their largest entry: the mean over
+// the losses agree to 2e-6 relative and the adapters to 1e-4 of their largest entry: the mean over
 // 2b items is the mean of two means of b, in another summation order, and the all-reduce sums in
-// fp32 — a few ulp per step, carried on by AdamW. LoRA dropout is off (each rank draws its own masks).
+// fp32 — a few ulp per step, carried on by AdamW. LoRA B starts at 0 and moves by AdamW's
+// normalised steps (about lr each), so its largest entry is ~3 lr after 6 warm-up steps and the
+// rounding shows as a fraction of lr, not of the gradients: measured 1.7e-5 of the largest entry
+// on a Zen 4 EPYC (layer 1 up_proj lora_B, 5.1e-8 = 5e-5 lr), under 1e-5 on Zen 5. A wrong
+// average moves entries by whole steps (~lr = 3e-1 of the largest). LoRA dropout is off (each
+// rank draws its own masks).
 TEST(DataParallel, TwoRanksOfBatchBStepAsOneRankOfBatch2B) {
   for (const std::string mode : {"pairs", "groups"}) {
     const auto dir = test::temp_dir("dp_exact_" + mode);
@@ -99,7 +104,7 @@ TEST(DataParallel, TwoRanksOfBatchBStepAsOneRankOfBatch2B) {
     for (const auto& [name, info] : a1->tensors()) {
       const auto x = a1->tensor(name), y = a2->tensor(name);
       const double scale = x.abs().max().item<double>();
-      EXPECT_LE((x - y).abs().max().item<double>(), 1e-5 * scale) << mode << " " << name;
+      EXPECT_LE((x - y).abs().max().item<double>(), 1e-4 * scale) << mode << " " << name;
     }
     // Only rank 0 wrote the run folder.
     EXPECT_TRUE(fs::exists(dir + "/two/checkpoints/step-0000006/state.json"));
