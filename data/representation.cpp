@@ -71,25 +71,27 @@ std::vector<cv::Mat> read_cropped_video(const Demo& d, const RenderOptions& o) {
   return frames;
 }
 
+// traj and raw from the last frame: the square crop (centred on the trajectory), the overlay.
+cv::Mat last_frame_source(const cv::Mat& last, const std::vector<Point2>& trajectory, const Representation& rep,
+                          const RenderOptions& o, const std::string& id) {
+  const cv::Rect crop = choose_square_crop(last.size(), trajectory);
+  if (rep.kind == RepresentationKind::kRaw) return last(crop).clone();
+  if (trajectory.empty()) log_warn("demo {}: empty trajectory; drawing nothing", id);
+  const int outside = count_outside(trajectory, last.size());
+  if (outside > 0) {
+    log_warn("demo {}: {} of {} trajectory points outside the {}x{} frame; drawn clipped", id, outside,
+             trajectory.size(), last.cols, last.rows);
+  }
+  return draw_trajectory(last(crop), shift_trajectory(trajectory, crop), o.traj);
+}
+
 }  // namespace
 
 cv::Mat render_source(const Demo& d, const Representation& rep, const RenderOptions& o) {
   switch (rep.kind) {
-    case RepresentationKind::kTraj: {
-      const cv::Mat last = read_last_frame(d);
-      if (d.trajectory.empty()) log_warn("demo {}: empty trajectory; drawing nothing", d.id);
-      const int outside = count_outside(d.trajectory, last.size());
-      if (outside > 0) {
-        log_warn("demo {}: {} of {} trajectory points outside the {}x{} frame; drawn clipped",
-                 d.id, outside, d.trajectory.size(), last.cols, last.rows);
-      }
-      const cv::Rect crop = choose_square_crop(last.size(), d.trajectory);
-      return draw_trajectory(last(crop), shift_trajectory(d.trajectory, crop), o.traj);
-    }
-    case RepresentationKind::kRaw: {
-      const cv::Mat last = read_last_frame(d);
-      return last(choose_square_crop(last.size(), d.trajectory)).clone();
-    }
+    case RepresentationKind::kTraj:
+    case RepresentationKind::kRaw:
+      return last_frame_source(read_last_frame(d), d.trajectory, rep, o, d.id);
     case RepresentationKind::kFlow: {
       const auto frames = read_cropped_video(d, o);
       return draw_tracks(frames.back(), track_grid_points(frames, o.flow), o.flow);
@@ -108,6 +110,14 @@ cv::Mat render_source(const Demo& d, const Representation& rep, const RenderOpti
 
 cv::Mat render_representation(const Demo& d, const Representation& rep, const RenderOptions& o) {
   return resize_square(render_source(d, rep, o), o.image_size);
+}
+
+cv::Mat render_from_last_frame(const cv::Mat& last_rgb, const std::vector<Point2>& trajectory,
+                               const Representation& rep, const RenderOptions& o, const std::string& id) {
+  if (rep.needs_video()) {
+    throw DataError(fmt::format("{}: the {} representation needs the demo's video, not one frame", id, rep.name()));
+  }
+  return resize_square(last_frame_source(last_rgb, trajectory, rep, o, id), o.image_size);
 }
 
 }  // namespace motif::data

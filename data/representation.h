@@ -46,6 +46,12 @@ struct RenderOptions {
 cv::Mat render_representation(const Demo& demo, const Representation& rep,
                               const RenderOptions& options);
 
+// traj or raw from a last frame already decoded (an upload) and its trajectory: exactly what
+// render_representation draws for a demo with that last frame. DataError naming `id` for the
+// representations that need the video (storyboard, flow).
+cv::Mat render_from_last_frame(const cv::Mat& last_rgb, const std::vector<Point2>& trajectory,
+                               const Representation& rep, const RenderOptions& options, const std::string& id);
+
 // Same, at the source resolution before the final resize (used by the example script).
 cv::Mat render_source(const Demo& demo, const Representation& rep, const RenderOptions& options);
 

@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -16,17 +18,22 @@ namespace motif::data {
 namespace fs = std::filesystem;
 
 cv::Mat read_rgb_image(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw DataError(fmt::format("{}: cannot read image ({})", path, fs::exists(path) ? "unreadable" : "missing file"));
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return decode_rgb_image(bytes, path);
+}
+
+cv::Mat decode_rgb_image(const std::string& bytes, const std::string& label) {
   cv::Mat bgr;
   try {
-    bgr = cv::imread(path, cv::IMREAD_COLOR);
+    bgr = cv::imdecode(cv::_InputArray(bytes.data(), static_cast<int>(bytes.size())), cv::IMREAD_COLOR);
   } catch (const cv::Exception& e) {  // e.g. a header claiming more than the pixel limit
-    throw DataError(fmt::format("{}: cannot read image (more than {} pixels, or corrupt): {}", path, kMaxImagePixels,
+    throw DataError(fmt::format("{}: cannot read image (more than {} pixels, or corrupt): {}", label, kMaxImagePixels,
                                 first_line(e.what())));
   }
   if (bgr.empty()) {
-    throw DataError(fmt::format("{}: cannot read image ({})", path,
-                                fs::exists(path) ? fmt::format("undecodable, or more than {} pixels", kMaxImagePixels)
-                                                 : "missing file"));
+    throw DataError(fmt::format("{}: cannot read image (undecodable, or more than {} pixels)", label, kMaxImagePixels));
   }
   cv::Mat rgb;
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);

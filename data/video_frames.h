@@ -11,6 +11,9 @@ namespace motif::data {
 
 // imread as RGB; DataError naming the file when missing or undecodable.
 cv::Mat read_rgb_image(const std::string& path);
+// The same decoding (IMREAD_COLOR: EXIF orientation applied) of bytes in memory; `label` names
+// them in errors (read_rgb_image passes the path).
+cv::Mat decode_rgb_image(const std::string& bytes, const std::string& label);
 
 // All frames of `video` (folder or file), or at most `max_frames` evenly spaced ones that always
 // include the first and the last (max_frames <= 0: all). DataError when none can be read.

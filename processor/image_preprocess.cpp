@@ -1,6 +1,8 @@
 #include "processor/image_preprocess.h"
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
@@ -17,22 +19,28 @@ cv::Mat load_rgb(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) {
     throw DataError(fmt::format("image '{}' does not exist or is not a file", path));
   }
+  std::ifstream in(path, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in.good() && !in.eof()) throw DataError(fmt::format("image '{}' could not be read", path));
+  return decode_rgb(bytes, fmt::format("image '{}'", path));
+}
+
+cv::Mat decode_rgb(const std::string& bytes, const std::string& label) {
   // IMREAD_UNCHANGED keeps the channel count and, like PIL, ignores EXIF orientation.
   cv::Mat raw;
   try {
-    raw = cv::imread(path, cv::IMREAD_UNCHANGED);
+    raw = cv::imdecode(cv::_InputArray(bytes.data(), static_cast<int>(bytes.size())), cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception& e) {  // e.g. a header claiming more than the pixel limit
-    throw DataError(fmt::format("image '{}' could not be decoded (more than {} pixels, or corrupt): {}", path,
+    throw DataError(fmt::format("{} could not be decoded (more than {} pixels, or corrupt): {}", label,
                                 kMaxImagePixels, first_line(e.what())));
   }
   if (raw.empty()) {
     throw DataError(
-        fmt::format("image '{}' could not be decoded (corrupt, unsupported format, or more than {} pixels)", path,
+        fmt::format("{} could not be decoded (corrupt, unsupported format, or more than {} pixels)", label,
                     kMaxImagePixels));
   }
   if (raw.depth() != CV_8U) {
-    throw DataError(fmt::format(
-        "image '{}': expected 8 bits per channel, got OpenCV depth {}", path, raw.depth()));
+    throw DataError(fmt::format("{}: expected 8 bits per channel, got OpenCV depth {}", label, raw.depth()));
   }
   cv::Mat rgb;
   switch (raw.channels()) {
@@ -46,8 +54,7 @@ cv::Mat load_rgb(const std::string& path) {
       cv::cvtColor(raw, rgb, cv::COLOR_BGRA2RGB);
       break;
     default:
-      throw DataError(
-          fmt::format("image '{}': expected 1, 3 or 4 channels, got {}", path, raw.channels()));
+      throw DataError(fmt::format("{}: expected 1, 3 or 4 channels, got {}", label, raw.channels()));
   }
   return rgb;
 }

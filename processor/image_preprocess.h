@@ -18,6 +18,9 @@ constexpr std::array<uint8_t, 3> kClipBackground{122, 116, 104};
 // grey is replicated, alpha is dropped (not composited), EXIF orientation is ignored.
 // Throws DataError naming the file when it is missing, undecodable or not 8-bit.
 cv::Mat load_rgb(const std::string& path);
+// The same decoding of bytes already in memory (an upload); `label` names them in errors
+// (load_rgb passes "image '<path>'").
+cv::Mat decode_rgb(const std::string& bytes, const std::string& label);
 
 // Pads a W x H image to a max(W, H) square of `background`, pasted at (0, (W - H) / 2) when wide
 // or ((H - W) / 2, 0) when tall. Square images are returned unchanged (a copy).
