@@ -66,6 +66,7 @@ add_subdirectory(train)      # the training loop
 add_subdirectory(eval)       # metrics, reports, plots, the detector read-out, evaluation
 add_subdirectory(sweep)      # ablation sweeps
 add_subdirectory(bench)      # motif bench
+add_subdirectory(serve)      # motif serve: the detector over HTTP, the page
 add_subdirectory(cli)        # the motif binary
 
 install(DIRECTORY configs/ DESTINATION ${MOTIF_INSTALL_DATADIR}/configs)

@@ -4,9 +4,9 @@ set(MOTIF_TORCH_FREE_CLI_SRCS cmd_launch.cpp cmd_synth.cpp cmd_build_shards.cpp 
 add_executable(motif
   main.cpp commands.cpp model_options.cpp forward_runner.cpp detector_options.cpp scoring_inputs.cpp
   cmd_inspect.cpp cmd_forward.cpp cmd_convert.cpp cmd_init.cpp cmd_merge.cpp cmd_tokenize.cpp cmd_preprocess.cpp
-  cmd_bench.cpp cmd_train.cpp cmd_eval.cpp cmd_score.cpp cmd_rank.cpp cmd_cache_features.cpp cmd_sweep.cpp
+  cmd_bench.cpp cmd_train.cpp cmd_eval.cpp cmd_score.cpp cmd_rank.cpp cmd_cache_features.cpp cmd_sweep.cpp cmd_serve.cpp
   ${MOTIF_TORCH_FREE_CLI_SRCS})
-target_link_libraries(motif PRIVATE motif_sweep motif_bench motif_eval motif_train motif_distributed motif_data motif_processor
+target_link_libraries(motif PRIVATE motif_serve motif_sweep motif_bench motif_eval motif_train motif_distributed motif_data motif_processor
                       motif_lora motif_weights motif_model motif_kernels motif_common CLI11::CLI11 motif_warnings)
 motif_use_pch(motif)
 motif_unity(motif)

@@ -39,6 +39,7 @@ void register_all(CLI::App& app) {
   add(app, register_cache_features);
   add(app, register_sweep);
   add(app, register_launch);
+  add(app, register_serve);
 }
 
 void add_force_flag(CLI::App* cmd, bool& force) {

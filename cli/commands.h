@@ -40,5 +40,6 @@ Action register_bench(CLI::App& app);
 Action register_cache_features(CLI::App& app);
 Action register_sweep(CLI::App& app);
 Action register_launch(CLI::App& app);
+Action register_serve(CLI::App& app);
 
 }  // namespace motif::cli

@@ -31,7 +31,7 @@ cmake -S tests/fuzz -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 cmake --build build-fuzz -j "$(nproc)" >/dev/null
 
 TARGETS=("$@")
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(safetensors_header shard_index yaml_reader manifest llava_files adapter_config shard_metadata)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(safetensors_header shard_index yaml_reader manifest llava_files adapter_config shard_metadata serve_request)
 failed=0
 if [ "$SECONDS_PER_TARGET" = 0 ]; then
   printf '%-20s %8s  %s\n' target inputs result

@@ -12,9 +12,11 @@ PACKAGES=(
   libtorch-dev libopenblas0-pthread libtcmalloc-minimal4 libgoogle-perftools-dev libgloo-dev
   libsentencepiece-dev sentencepiece
   libopencv-dev libeigen3-dev libhdf5-dev hdf5-tools
-  libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
+  libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev libcpp-httplib-dev
   googletest libgtest-dev libgmock-dev
 )
+# The tests also drive `motif serve`'s page in a headless browser; the binary alone does not need it.
+[ -n "${MOTIF_BUILD_TARGET:-}" ] || PACKAGES+=(chromium)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -63,6 +63,12 @@ motif_test(sweep_tests
   SRCS ${MOTIF_SWEEP_TEST_SRCS} sweep/sweep_test.cpp
   DEPS motif_sweep)
 
+set(MOTIF_SERVE_TEST_SRCS serve/requests_test.cpp)
+motif_torch_free(${MOTIF_SERVE_TEST_SRCS})
+motif_test(serve_tests
+  SRCS ${MOTIF_SERVE_TEST_SRCS} serve/scoring_queue_test.cpp serve/batching_test.cpp
+  DEPS motif_serve motif_eval motif_train)
+
 motif_test(bench_tests
   SRCS bench/step_flops_test.cpp bench/bench_config_test.cpp bench/bench_cli_test.cpp
   DEPS motif_bench motif_data nlohmann_json::nlohmann_json)
@@ -79,12 +85,14 @@ motif_test(distributed_tests
 motif_test(cli_tests
   SRCS cli/model_cli_test.cpp cli/data_cli_test.cpp cli/lora_cli_test.cpp cli/detector_cli_test.cpp
        cli/demo_pipeline_test.cpp cli/install_test.cpp cli/motif1k_pipeline_test.cpp cli/faults_test.cpp cli/hostile_inputs_test.cpp cli/crash_consistency_test.cpp
-  DEPS motif_eval motif_train motif_data motif_lora nlohmann_json::nlohmann_json)
+       cli/serve_cli_test.cpp
+  DEPS motif_serve motif_eval motif_train motif_data motif_lora nlohmann_json::nlohmann_json)
 
 # tests/fuzz: the fuzz targets over their seed and regression corpora (scripts/fuzz.sh fuzzes them).
 set(MOTIF_FUZZ_SEED_SRCS fuzz/seed_corpus_test.cpp fuzz/fuzz_support.cpp fuzz/targets/safetensors_header.cpp
     fuzz/targets/yaml_reader.cpp fuzz/targets/manifest.cpp fuzz/targets/llava_files.cpp
-    fuzz/targets/adapter_config.cpp fuzz/targets/shard_metadata.cpp fuzz/targets/shard_index.cpp)
+    fuzz/targets/adapter_config.cpp fuzz/targets/shard_metadata.cpp fuzz/targets/shard_index.cpp
+    fuzz/targets/serve_request.cpp)
 motif_torch_free(${MOTIF_FUZZ_SEED_SRCS})
-motif_test(fuzz_seed_tests SRCS ${MOTIF_FUZZ_SEED_SRCS} DEPS motif_data motif_lora motif_weights)
+motif_test(fuzz_seed_tests SRCS ${MOTIF_FUZZ_SEED_SRCS} DEPS motif_serve motif_data motif_lora motif_weights)
 target_compile_definitions(fuzz_seed_tests PRIVATE MOTIF_FUZZ_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus")

@@ -30,6 +30,7 @@ add_library(motif_fuzz_parsers STATIC
   ${MOTIF_ROOT}/data/shard_reader.cpp ${MOTIF_ROOT}/data/shard_format.cpp ${MOTIF_ROOT}/common/exit_guard.cpp
   ${MOTIF_ROOT}/processor/prompt.cpp ${MOTIF_ROOT}/processor/tokenizer.cpp
   ${MOTIF_ROOT}/lora/lora_config.cpp
+  ${MOTIF_ROOT}/serve/requests.cpp ${MOTIF_ROOT}/serve/base64.cpp ${MOTIF_ROOT}/serve/image_header.cpp
   ${MOTIF_ROOT}/tests/fuzz/fuzz_support.cpp)
 target_include_directories(motif_fuzz_parsers PUBLIC ${MOTIF_ROOT} ${CMAKE_BINARY_DIR}/generated ${HDF5_INCLUDE_DIRS})
 target_compile_options(motif_fuzz_parsers PUBLIC -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
@@ -37,7 +38,7 @@ target_compile_options(motif_fuzz_parsers PUBLIC -fsanitize=fuzzer-no-link,addre
 target_link_libraries(motif_fuzz_parsers PUBLIC fmt::fmt yaml-cpp nlohmann_json::nlohmann_json ${HDF5_LIBRARIES}
                       ${HDF5_CXX_LIBRARIES} opencv_core ${CMAKE_DL_LIBS})
 
-foreach(target safetensors_header shard_index yaml_reader manifest llava_files adapter_config shard_metadata)
+foreach(target safetensors_header shard_index yaml_reader manifest llava_files adapter_config shard_metadata serve_request)
   add_executable(fuzz_${target} ${MOTIF_ROOT}/tests/fuzz/targets/${target}.cpp)
   target_compile_definitions(fuzz_${target} PRIVATE MOTIF_LIBFUZZER)
   target_compile_options(fuzz_${target} PRIVATE ${MOTIF_SANITIZERS})

@@ -1,0 +1,219 @@
+#include "serve/detector_service.h"
+
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <ATen/Parallel.h>
+
+#include "common/error.h"
+#include "common/log.h"
+#include "eval/detector.h"
+#include "eval/ranking.h"
+#include "kernels/threads.h"
+#include "processor/prompt.h"
+#include "serve/api_error.h"
+#include "serve/base64.h"
+#include "train/group_batch.h"
+
+namespace motif::serve {
+namespace {
+using nlohmann::json;
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// The image as the model sees it (S x S RGB), as a PNG for the page.
+std::string png_of(const cv::Mat& rgb) {
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  std::vector<uint8_t> png;
+  MOTIF_CHECK(cv::imencode(".png", bgr, png), "could not encode the rendered image as PNG");
+  return std::string(png.begin(), png.end());
+}
+
+json batch_json(const JobResult& r) {
+  return {{"jobs", r.batch.jobs}, {"rows", r.batch.rows}, {"model_seconds", r.batch.seconds},
+          {"queued_seconds", r.queued_seconds}};
+}
+
+}  // namespace
+
+DetectorService::DetectorService(train::Session session, eval::ScoringInputs inputs, ServiceOptions options)
+    : session_(std::move(session)),
+      renderer_(std::move(inputs)),
+      options_(std::move(options)),
+      started_(std::chrono::steady_clock::now()) {
+  MOTIF_CHECK(options_.group_rows > 0 && options_.pair_batch > 0, "serve: batch sizes must be positive");
+  queue_ = std::make_unique<ScoringQueue>(
+      [this](const std::vector<const Job*>& jobs) {
+        // The model thread computes with the process's thread policy, as the commands do.
+        static thread_local const bool threads_applied = (reapply_thread_policy(), true);
+        (void)threads_applied;
+        return score_jobs(jobs);
+      },
+      options_.queue);
+}
+
+DetectorService::~DetectorService() { drain(); }
+
+void DetectorService::drain() { queue_->drain(); }
+
+cv::Mat DetectorService::render(const MotionInput& in) const {
+  try {
+    return in.is_trajectory ? renderer_.last_frame_bytes(in.image, in.trajectory, fmt::format("'{}'", in.field))
+                            : renderer_.image_bytes(in.image, fmt::format("'{}'", in.field));
+  } catch (const DataError& e) {
+    bad_request(e.what());
+  }
+}
+
+// On the model thread. Group jobs: each job's descriptions in pieces of group_rows (one
+// shared-prefix group each, as score_examples cuts them), the pieces of all jobs packed in order
+// into forward passes of at most max_rows rows. A pairs job: score_examples as motif rank runs it.
+std::vector<std::vector<eval::Scored>> DetectorService::score_jobs(const std::vector<const Job*>& jobs) {
+  auto& model = session_.model;
+  const auto& builder = *session_.builder;
+  std::vector<std::vector<eval::Scored>> out(jobs.size());
+  if (jobs.size() == 1 && jobs[0]->kind == JobKind::kPairs) {
+    out[0] = eval::score_examples(model, builder, jobs[0]->examples, options_.pair_batch);
+    return out;
+  }
+  struct Piece {
+    size_t job, first, count;
+  };
+  std::vector<Piece> pieces;
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    MOTIF_CHECK(jobs[j]->kind == JobKind::kGroup, "a pairs job batched with others");
+    const size_t n = jobs[j]->examples.size();
+    for (size_t first = 0; first < n; first += static_cast<size_t>(options_.group_rows)) {
+      pieces.push_back({j, first, std::min(n - first, static_cast<size_t>(options_.group_rows))});
+    }
+  }
+  for (size_t p = 0; p < pieces.size();) {
+    std::vector<std::vector<train::Example>> groups;
+    std::vector<Piece> in_pass;
+    int64_t rows = 0;
+    while (p < pieces.size() && (in_pass.empty() || rows + static_cast<int64_t>(pieces[p].count) <= options_.queue.max_rows)) {
+      const auto& piece = pieces[p++];
+      const auto& ex = jobs[piece.job]->examples;
+      groups.emplace_back(ex.begin() + static_cast<std::ptrdiff_t>(piece.first),
+                          ex.begin() + static_cast<std::ptrdiff_t>(piece.first + piece.count));
+      in_pass.push_back(piece);
+      rows += static_cast<int64_t>(piece.count);
+    }
+    const auto scored = eval::score_group_batch(model, builder, train::build_group_batch(builder, groups));
+    size_t at = 0;
+    for (const auto& piece : in_pass) {
+      out[piece.job].insert(out[piece.job].end(), scored.begin() + static_cast<std::ptrdiff_t>(at),
+                            scored.begin() + static_cast<std::ptrdiff_t>(at + piece.count));
+      at += piece.count;
+    }
+  }
+  return out;
+}
+
+json DetectorService::score(const ScoreRequest& r) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const cv::Mat image = render(r.input);
+  Job job;
+  job.kind = JobKind::kGroup;
+  for (const auto& m : r.motions) {
+    train::Example ex;
+    ex.image = image;
+    ex.task = r.task;
+    ex.motion = m;
+    ex.demo_id = "request";
+    job.examples.push_back(std::move(ex));
+  }
+  const JobResult result = queue_->submit(std::move(job)).get();
+  const auto rule = r.threshold ? eval::DecisionRule::threshold(*r.threshold) : options_.decision;
+  json results = json::array();
+  for (size_t i = 0; i < result.scores.size(); ++i) {
+    results.push_back({{"motion", r.motions[i]},
+                       {"p1", result.scores[i].p1},
+                       {"logit_diff", result.scores[i].logit_diff},
+                       {"decision", rule.decide(result.scores[i].p1)}});
+  }
+  json j = {{"input_kind", r.input.is_trajectory ? "trajectory" : "image"},
+            {"representation", r.input.is_trajectory ? json(renderer_.inputs().representation.name()) : json(nullptr)},
+            {"image_size", renderer_.inputs().image_size},
+            {"task", r.task},
+            {"decision_rule", rule.describe()},
+            {"threshold", rule.is_argmax() ? json(nullptr) : json(rule.value())},
+            {"results", results},
+            {"batch", batch_json(result)},
+            {"seconds", seconds_since(t0)}};
+  if (r.return_image) j["image_png"] = base64_encode(png_of(image));
+  return j;
+}
+
+json DetectorService::rank(const RankRequest& r) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Job job;
+  job.kind = JobKind::kPairs;
+  for (const auto& c : r.candidates) {
+    train::Example ex;
+    ex.image = render(c);
+    ex.task = r.task;
+    ex.motion = r.motion;
+    ex.demo_id = c.name;
+    job.examples.push_back(std::move(ex));
+  }
+  const JobResult result = queue_->submit(std::move(job)).get();
+  std::vector<eval::RankedCandidate> rows;
+  for (size_t i = 0; i < result.scores.size(); ++i) {
+    rows.push_back({r.candidates[i].name, "", r.candidates[i].is_trajectory, result.scores[i].p1,
+                    result.scores[i].logit_diff});
+  }
+  json ranking = json::array();
+  for (const auto& c : eval::rank_candidates(rows, r.top)) {
+    ranking.push_back({{"rank", c.rank_p1},
+                       {"name", c.name},
+                       {"p1", c.p1},
+                       {"logit_diff", c.logit_diff},
+                       {"rank_logit_diff", c.rank_logit}});
+  }
+  return {{"task", r.task},
+          {"motion", r.motion},
+          {"scored", rows.size()},
+          {"ranking", ranking},
+          {"batch", batch_json(result)},
+          {"seconds", seconds_since(t0)}};
+}
+
+json DetectorService::info() const {
+  const auto& c = session_.config;
+  json j = options_.description;
+  j["representation"] = renderer_.inputs().representation.name();
+  j["image_size"] = renderer_.inputs().image_size;
+  j["inputs_from"] = renderer_.inputs().origin;
+  j["question_template"] = processor::question_text(c.data.question, "<TASK>", "<MOTION>");
+  j["system_prompt"] = session_.builder->settings().system;
+  j["model_image_size"] = session_.model_config.vision.image_size;
+  j["threads"] = at::get_num_threads();
+  j["decision_rule"] = options_.decision.describe();
+  j["batching"] = {{"group_rows", options_.group_rows},
+                   {"pair_batch", options_.pair_batch},
+                   {"batch_rows", options_.queue.max_rows},
+                   {"exact", options_.queue.max_rows == 1},
+                   {"max_wait_ms", static_cast<double>(options_.queue.max_wait.count()) / 1000.0},
+                   {"queue_capacity", options_.queue.capacity}};
+  j["limits"] = {{"max_descriptions", options_.limits.max_descriptions},
+                 {"max_candidates", options_.limits.max_candidates},
+                 {"max_pixels", options_.limits.max_pixels},
+                 {"max_text_bytes", options_.limits.max_text_bytes},
+                 {"max_trajectory_points", options_.limits.max_trajectory_points}};
+  return j;
+}
+
+json DetectorService::health() const {
+  return {{"status", "ok"},
+          {"uptime_seconds", seconds_since(started_)},
+          {"waiting", queue_->waiting()},
+          {"served", queue_->served()},
+          {"batches", queue_->batches()}};
+}
+
+}  // namespace motif::serve
