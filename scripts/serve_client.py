@@ -1,5 +1,5 @@
 # A client of `motif serve` using only Python's standard library (docs/serve.md):
-#   python3 scripts/serve_client.py traj.png "brush the hair" "move down" "move up"
+#   [MOTIF_SERVE_URL=http://host:port] python3 scripts/serve_client.py traj.png "brush the hair" "move down" "move up"
 import base64, json, sys, urllib.error, urllib.request
 
 def score(image_path, task, motions, url="http://127.0.0.1:8080", token=None):
@@ -15,5 +15,6 @@ def score(image_path, task, motions, url="http://127.0.0.1:8080", token=None):
         raise RuntimeError(json.load(e)["error"]) from None
 
 if __name__ == "__main__":
-    for motion, p1, decision in score(sys.argv[1], sys.argv[2], sys.argv[3:]):
+    import os
+    for motion, p1, decision in score(sys.argv[1], sys.argv[2], sys.argv[3:], os.environ.get("MOTIF_SERVE_URL", "http://127.0.0.1:8080")):
         print(f"{p1:.4f}  {decision}  {motion}")

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <httplib.h>
 #include <nlohmann/json.hpp>
+#include <sys/socket.h>
 
 #include "common/error.h"
 #include "common/log.h"
@@ -11,6 +12,17 @@
 #include "serve/page.h"
 
 namespace motif::serve {
+
+// httplib's listen backlog is compiled into Debian's library as 5: a burst of more new connections
+// overflows it and the extra clients retry their SYN a second later (p99 ~1 s at 16 clients, seen
+// with scripts/bench_serve.sh). listen() again on the bound socket raises it (Linux allows that).
+class BacklogServer : public httplib::Server {
+ public:
+  void widen_backlog(int backlog) {
+    if (::listen(svr_sock_, backlog) != 0) log_warn("serve: could not raise the listen backlog to {}", backlog);
+  }
+};
+
 namespace {
 using nlohmann::json;
 
@@ -43,6 +55,8 @@ std::string status_text(int status) {
   }
 }
 
+constexpr int kListenBacklog = 256;
+
 bool is_json(const httplib::Request& req) {
   const std::string type = req.get_header_value("Content-Type");
   return type.empty() || type.rfind("application/json", 0) == 0 || type.rfind("text/plain", 0) == 0;
@@ -51,7 +65,7 @@ bool is_json(const httplib::Request& req) {
 }  // namespace
 
 HttpServer::HttpServer(DetectorService& service, HttpOptions options)
-    : service_(service), options_(std::move(options)), server_(std::make_unique<httplib::Server>()) {
+    : service_(service), options_(std::move(options)), server_(std::make_unique<BacklogServer>()) {
   const int threads = options_.handler_threads;
   MOTIF_CHECK(threads > 0, "serve: --handler-threads must be positive, got {}", threads);
   server_->new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<size_t>(threads)); };
@@ -59,6 +73,9 @@ HttpServer::HttpServer(DetectorService& service, HttpOptions options)
   server_->set_read_timeout(options_.read_timeout_seconds, 0);
   server_->set_write_timeout(options_.write_timeout_seconds, 0);
   server_->set_keep_alive_timeout(options_.keep_alive_seconds);
+  // Headers and body go out as separate writes: with Nagle's algorithm on, the body then waits for
+  // the client's delayed ACK (~40 ms a request on loopback, measured with scripts/bench_serve.sh).
+  server_->set_tcp_nodelay(true);
   install_routes();
 }
 
@@ -152,12 +169,14 @@ int HttpServer::bind() {
     const int port = server_->bind_to_any_port(options_.host);
     if (port < 0) throw ConfigError(fmt::format("serve: cannot bind {} (any port)", options_.host));
     options_.port = port;
+    static_cast<BacklogServer&>(*server_).widen_backlog(kListenBacklog);
     return port;
   }
   if (!server_->bind_to_port(options_.host, options_.port)) {
     throw ConfigError(fmt::format("serve: cannot bind {}:{} (in use, or not an address of this machine)",
                                   options_.host, options_.port));
   }
+  static_cast<BacklogServer&>(*server_).widen_backlog(kListenBacklog);
   return options_.port;
 }
 

@@ -464,8 +464,9 @@ TEST_F(ServeCli, SigtermAnswersTheRequestsInFlightAndExitsZero) {
 }
 
 // The page in a real browser: headless Chromium driven over CDP by tests/serve/page_driver.js
-// uploads an image, scores three motions, and the numbers in the DOM are `motif score`'s; a file
-// the server refuses shows its error in words. The screenshot is kept in BUILD/test-artifacts/.
+// uploads an image, scores three motions, and the numbers in the DOM are `motif score`'s; a picked
+// demo folder scores as `motif score --demo`; a file the server refuses shows its error in words.
+// The screenshot is kept in BUILD/test-artifacts/.
 TEST_F(ServeCli, ThePageScoresAnUploadInHeadlessChromium) {
   auto& s = Served::get();
   const std::vector<std::string> motions = {"move up and down 3 times", "move to the left", "make a circle"};
@@ -474,6 +475,12 @@ TEST_F(ServeCli, ThePageScoresAnUploadInHeadlessChromium) {
       fmt::format("score {} --image {} --task \"{}\" {} --json", w.detector_args(), image, kTask, motion_flags(motions)), dir);
   const std::string bomb = dir + "/bomb.png";
   std::ofstream(bomb, std::ios::binary) << bomb_png();
+  // A stand-alone demo folder (frames/, last.png, trajectory.json), as a user would pick it.
+  const std::string folder = dir + "/demo-folder";
+  fs::copy(w.demos[3], folder, fs::copy_options::recursive);
+  std::ofstream(folder + "/trajectory.json") << w.trajectory_of(w.demos[3]).dump();
+  const auto folder_expected = motif_json(
+      fmt::format("score {} --demo {} --task \"{}\" {} --json", w.detector_args(), folder, kTask, motion_flags(motions)), dir);
   const std::string artifacts = test::build_dir() + "/test-artifacts";
   fs::create_directories(artifacts);
   const std::string screenshot = artifacts + "/serve-page.png";
@@ -482,8 +489,8 @@ TEST_F(ServeCli, ThePageScoresAnUploadInHeadlessChromium) {
   std::string log;
   const int rc = test::run_command(
       fmt::format("{{ node {}/tests/serve/page_driver.js --url http://127.0.0.1:{}/ --image {} --bad-image {} --task '{}' "
-                  "--motions '{}' --screenshot {} > {}; }}",
-                  test::repo_root(), s.process.port(), image, bomb, kTask, json(motions).dump(), screenshot, out),
+                  "--motions '{}' --screenshot {} --folder {} > {}; }}",
+                  test::repo_root(), s.process.port(), image, bomb, kTask, json(motions).dump(), screenshot, folder, out),
       &log);
   ASSERT_EQ(rc, 0) << log;
   const auto page = json::parse(test::read_file(out));
@@ -496,6 +503,11 @@ TEST_F(ServeCli, ThePageScoresAnUploadInHeadlessChromium) {
     EXPECT_EQ(row.at("p1").get<double>(), want.at("p1").get<double>()) << motions[i];
     EXPECT_EQ(row.at("shown"), fmt::format("{:.4f}", want.at("p1").get<double>()));
     EXPECT_EQ(row.at("decision").get<std::string>().substr(0, 1), want.at("decision").get<int>() == 1 ? "1" : "0");
+  }
+  ASSERT_EQ(page.at("folder_rows").size(), motions.size());
+  for (size_t i = 0; i < motions.size(); ++i) {
+    EXPECT_EQ(page["folder_rows"][i].at("p1").get<double>(), folder_expected["results"][i].at("p1").get<double>())
+        << "demo folder, " << motions[i];
   }
   EXPECT_GT(page.at("rendered_src_length").get<int>(), 100) << "the rendered representation is not shown";
   EXPECT_THAT(page.at("error").get<std::string>(), HasSubstr("(413)"));

@@ -1,11 +1,13 @@
 // Drives `motif serve`'s page in headless Chromium over the DevTools protocol (CDP on
 // --remote-debugging-pipe: fds 3 and 4, NUL-separated JSON; Node's standard library only).
 // Uploads an image through the page's file input, types a task and motions, clicks Score, waits
-// for the bars, reads the numbers back from the DOM, keeps a screenshot, then uploads a file the
-// server refuses and reads the page's error message. Prints one JSON object on stdout.
+// for the bars, reads the numbers back from the DOM, keeps a screenshot; picks a demo folder and
+// scores it the same way; then uploads a file the server refuses and reads the page's error
+// message. Prints one JSON object on stdout.
 //
 //   node page_driver.js --url http://127.0.0.1:PORT/ --image A.png --bad-image B.png
-//        --task T --motions '["m1", "m2"]' --screenshot OUT.png [--chromium /usr/bin/chromium]
+//        --task T --motions '["m1", "m2"]' --screenshot OUT.png [--folder DEMO_DIR]
+//        [--chromium /usr/bin/chromium]
 "use strict";
 const {spawn} = require("child_process");
 const fs = require("fs");
@@ -77,12 +79,21 @@ async function main() {
     }
     throw new Error("timed out waiting for " + what);
   };
-  const upload = async (file) => {
+  const upload = async (file, selector = "#image-input") => {
     const {root} = await page("DOM.getDocument", {depth: 0});
-    const {nodeId} = await page("DOM.querySelector", {nodeId: root.nodeId, selector: "#image-input"});
+    const {nodeId} = await page("DOM.querySelector", {nodeId: root.nodeId, selector});
     await page("DOM.setFileInputFiles", {files: [path.resolve(file)], nodeId});
     await waitFor("document.getElementById('input-name').textContent.includes('" + path.basename(file) + "')",
                   "the page to take " + file);
+  };
+  const scoreAndRead = async () => {
+    await evaluate("document.getElementById('results').innerHTML = ''");
+    await evaluate("document.getElementById('score-button').click()");
+    await waitFor("document.querySelectorAll('#results .result').length === " + JSON.parse(args.motions).length + " && " +
+                  "!document.getElementById('score-button').disabled", "the results");
+    return evaluate(`Array.from(document.querySelectorAll('#results .result')).map((r) => ({
+        motion: r.cells[0].textContent, p1: Number(r.dataset.p1), shown: r.querySelector('.p1').textContent,
+        decision: r.querySelector('.decision').textContent, bar: r.querySelector('.fill').style.width}))`);
   };
   await page("Page.enable");
   await page("Runtime.enable");
@@ -96,34 +107,39 @@ async function main() {
   await upload(args.image);
   await evaluate("document.getElementById('task').value = " + JSON.stringify(args.task));
   await evaluate("document.getElementById('motions').value = " + JSON.stringify(JSON.parse(args.motions).join("\n")));
-  await evaluate("document.getElementById('score-button').click()");
-  const count = JSON.parse(args.motions).length;
-  await waitFor("document.querySelectorAll('#results .result').length === " + count + " && " +
-                "!document.getElementById('score-button').disabled", "the results");
-  const rows = await evaluate(`Array.from(document.querySelectorAll('#results .result')).map((r) => ({
-      motion: r.cells[0].textContent, p1: Number(r.dataset.p1), shown: r.querySelector('.p1').textContent,
-      decision: r.querySelector('.decision').textContent, bar: r.querySelector('.fill').style.width}))`);
+  const rows = await scoreAndRead();
   const rendered = await evaluate("document.getElementById('rendered').src.length");
   const shot = await page("Page.captureScreenshot", {format: "png"});
   fs.writeFileSync(args.screenshot, Buffer.from(shot.data, "base64"));
+
+  let folderRows = null;
+  if (args.folder) {  // a demo folder: its trajectory.json drawn on its last.png by the server
+    await upload(args.folder, "#folder-input");
+    folderRows = await scoreAndRead();
+  }
 
   await upload(args["bad-image"]);
   await evaluate("document.getElementById('score-button').click()");
   await waitFor("document.getElementById('error').style.display === 'block'", "the error message");
   const error = await evaluate("document.getElementById('error').textContent");
-  return {info, rows, rendered_src_length: rendered, error};
+  return {info, rows, folder_rows: folderRows, rendered_src_length: rendered, error};
 }
 
 const watchdog = setTimeout(() => { console.error("page_driver: timed out\n" + browserLog); process.exit(3); }, 150000);
+// Stops the browser and removes its profile once it has exited (it writes there until then).
+function finish(code) {
+  clearTimeout(watchdog);
+  browser.once("exit", () => {
+    try { fs.rmSync(profile, {recursive: true, force: true}); } catch (_) { /* a temp dir left behind */ }
+    process.exit(code);
+  });
+  browser.kill("SIGKILL");
+}
+
 main().then((result) => {
   console.log(JSON.stringify(result));
-  clearTimeout(watchdog);
-  browser.kill("SIGKILL");
-  fs.rmSync(profile, {recursive: true, force: true});
-  process.exit(0);
+  finish(0);
 }).catch((err) => {
   console.error("page_driver: " + err.message + "\n" + browserLog.slice(-4000));
-  browser.kill("SIGKILL");
-  fs.rmSync(profile, {recursive: true, force: true});
-  process.exit(1);
+  finish(1);
 });
