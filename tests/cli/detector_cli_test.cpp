@@ -18,6 +18,7 @@
 #include "data/representation.h"
 #include "eval/detector.h"
 #include "processor/image_preprocess.h"
+#include "tests/support/synth_detector.h"
 #include "tests/support/test_support.h"
 #include "train/session.h"
 
@@ -48,31 +49,12 @@ Result motif(const std::string& args, const std::string& dir) {
 }
 
 // Everything the tests share, made once per test process: 6 synthetic demos and a PEFT adapter
-// folder from the fixture (B != 0, so it changes the logits).
-struct World {
-  std::string dir = test::temp_dir("detector_cli");
-  std::string synth = dir + "/synth", adapter = dir + "/peft";
-  std::vector<std::string> demos;  // demo folders, sorted
-
-  World() {
-    std::string log;
-    const int rc = test::run_command(
-        fmt::format("{} synth --out {} --human 3 --robot 3 --seed 3 --frames 8 --frame-size 64", test::motif_binary(), synth),
-        &log);
-    if (rc != 0) throw std::runtime_error("motif synth failed:\n" + log);
-    for (const auto& e : fs::directory_iterator(synth + "/demos")) demos.push_back(e.path().string());
-    std::sort(demos.begin(), demos.end());
-    fs::create_directories(adapter);
-    fs::copy_file(test::fixture("hf-tiny/adapter_config.json"), adapter + "/adapter_config.json");
-    fs::copy_file(test::fixture("hf-tiny/lora_adapter.safetensors"), adapter + "/adapter_model.safetensors");
-  }
+// folder from the fixture.
+struct World : test::SynthDetector {
+  World() : SynthDetector("detector_cli", "--human 3 --robot 3 --seed 3") {}
   static World& get() {
     static World w;
     return w;
-  }
-  std::string detector_args() const {
-    return fmt::format("--model {} --config {} --adapter {} --tokenizer {}", test::fixture("hf-tiny/model.safetensors"),
-                       test::fixture("hf-tiny/config.json"), adapter, test::fixture("hf-tiny/tokenizer/tokenizer.model"));
   }
   // The same detector in this process (what open_detector builds for --model/--adapter).
   Session session() const {

@@ -22,6 +22,7 @@
 #include <thread>
 
 #include "serve/base64.h"
+#include "tests/support/synth_detector.h"
 #include "tests/support/test_support.h"
 
 namespace motif {
@@ -34,33 +35,15 @@ using namespace std::chrono_literals;
 const char* kTask = "shake the bottle";
 
 // Synthetic demos and the fixture's adapter folder, made once per test process.
-struct World {
-  std::string dir = test::temp_dir("serve_cli");
-  std::string synth = dir + "/synth", adapter = dir + "/peft";
-  std::vector<std::string> demos;
+struct World : test::SynthDetector {
   json manifest;
 
-  World() {
-    std::string log;
-    if (test::run_command(fmt::format("{} synth --out {} --human 2 --robot 2 --seed 5 --frames 8 --frame-size 64",
-                                      test::motif_binary(), synth),
-                          &log) != 0) {
-      throw std::runtime_error("motif synth failed:\n" + log);
-    }
-    for (const auto& e : fs::directory_iterator(synth + "/demos")) demos.push_back(e.path().string());
-    std::sort(demos.begin(), demos.end());
+  World() : SynthDetector("serve_cli", "--human 2 --robot 2 --seed 5") {
     manifest = json::parse(test::read_file(synth + "/manifest.json"));
-    fs::create_directories(adapter);
-    fs::copy_file(test::fixture("hf-tiny/adapter_config.json"), adapter + "/adapter_config.json");
-    fs::copy_file(test::fixture("hf-tiny/lora_adapter.safetensors"), adapter + "/adapter_model.safetensors");
   }
   static World& get() {
     static World w;
     return w;
-  }
-  std::string detector_args() const {
-    return fmt::format("--model {} --config {} --adapter {} --tokenizer {}", test::fixture("hf-tiny/model.safetensors"),
-                       test::fixture("hf-tiny/config.json"), adapter, test::fixture("hf-tiny/tokenizer/tokenizer.model"));
   }
   json trajectory_of(const std::string& demo) const {
     const auto id = fs::path(demo).filename().string();
