@@ -112,6 +112,7 @@ void HttpServer::install_routes() {
     try {
       std::rethrow_exception(ep);
     } catch (const ApiError& e) {
+      if (e.status() == 503) res.set_header("Retry-After", "1");
       reply_error(res, e.status(), e.what());
     } catch (const DataError& e) {
       reply_error(res, 400, e.what());

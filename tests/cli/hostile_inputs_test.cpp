@@ -327,6 +327,9 @@ std::vector<Case> corpus() {
        "rank --model {fx}/hf-tiny --tokenizer {tok} --task t --motion m --demos {d}/demos --top -1", "--top", ""},
       {"RankOutWrongExtension", [](const Files& f) { f.put("demos/x.txt", ""); },
        "rank --model {fx}/hf-tiny --tokenizer {tok} --task t --motion m --demos {d}/demos --out {d}/r.txt", ".csv or .md", "r.txt"},
+      {"ServeTokenFileMissing", {}, "serve --model {fx}/hf-tiny --tokenizer {tok} --port 0 --token-file {d}/no-token", "{d}/no-token", ""},
+      {"ServeBadBatchWait", {}, "serve --model {fx}/hf-tiny --tokenizer {tok} --port 0 --batch-wait-ms -3", "--batch-wait-ms", ""},
+      {"ServeBadMaxBody", {}, "serve --model {fx}/hf-tiny --tokenizer {tok} --port 0 --max-body 12parsecs", "--max-body", ""},
       // --- sweep / bench
       {"SweepConfigMissing", {}, "sweep --config {d}/none.yaml --dry-run", "{d}/none.yaml", "", 2},
       {"SweepConfigBadYaml", [](const Files& f) { f.put("s.yaml", "cells: [\n"); }, "sweep --config {d}/s.yaml --dry-run",
