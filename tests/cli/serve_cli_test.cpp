@@ -400,6 +400,7 @@ TEST_F(ServeCli, HostileRequestsGetJsonErrorsAndTheServerStaysUp) {
     const auto answer = raw.receive_all();
     const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EXPECT_THAT(answer, HasSubstr("400"));
+    EXPECT_THAT(answer, HasSubstr("\"error\""));
     EXPECT_LT(waited, 10.0);
   }
   // After all that, a good request is still answered.
@@ -478,6 +479,7 @@ TEST_F(ServeCli, ThePageScoresAnUploadInHeadlessChromium) {
   ASSERT_EQ(rc, 0) << log;
   const auto page = json::parse(test::read_file(out));
   EXPECT_THAT(page.at("info").get<std::string>(), HasSubstr("traj at 28 px"));
+  EXPECT_EQ(page.at("dropped"), "image: last.png") << "a file dropped on the page is taken";
   ASSERT_EQ(page.at("rows").size(), motions.size());
   for (size_t i = 0; i < motions.size(); ++i) {
     const auto& row = page["rows"][i];

@@ -104,6 +104,17 @@ async function main() {
   await waitFor("!document.getElementById('info').textContent.includes('connecting')", "/v1/info");
   const info = await evaluate("document.getElementById('info').textContent");
 
+  // Dropped onto the drop zone (as a user drags a file from a file manager) ...
+  const box = await evaluate("(() => { const r = document.getElementById('drop').getBoundingClientRect(); " +
+                             "return {x: r.x + r.width / 2, y: r.y + r.height / 2}; })()");
+  const dragData = {items: [], files: [path.resolve(args.image)], dragOperationsMask: 1};
+  for (const type of ["dragEnter", "dragOver", "drop"]) {
+    await page("Input.dispatchDragEvent", {type, x: box.x, y: box.y, data: dragData});
+  }
+  await waitFor("document.getElementById('input-name').textContent.includes('" + path.basename(args.image) + "')",
+                "the dropped image");
+  const dropped = await evaluate("document.getElementById('input-name').textContent");
+  // ... and chosen through the file input: the scores below come from this one.
   await upload(args.image);
   await evaluate("document.getElementById('task').value = " + JSON.stringify(args.task));
   await evaluate("document.getElementById('motions').value = " + JSON.stringify(JSON.parse(args.motions).join("\n")));
@@ -122,7 +133,7 @@ async function main() {
   await evaluate("document.getElementById('score-button').click()");
   await waitFor("document.getElementById('error').style.display === 'block'", "the error message");
   const error = await evaluate("document.getElementById('error').textContent");
-  return {info, rows, folder_rows: folderRows, rendered_src_length: rendered, error};
+  return {info, dropped, rows, folder_rows: folderRows, rendered_src_length: rendered, error};
 }
 
 const watchdog = setTimeout(() => { console.error("page_driver: timed out\n" + browserLog); process.exit(3); }, 150000);
