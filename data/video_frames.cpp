@@ -120,20 +120,24 @@ std::vector<cv::Mat> read_frames(const std::string& video, int max_frames) {
   return frames;
 }
 
-void write_rgb_image(const std::string& path, const cv::Mat& rgb) {
+std::string encode_rgb_image(const cv::Mat& rgb, const std::string& ext, const std::string& label) {
   cv::Mat bgr;
   cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-  const std::string ext = fs::path(path).extension().string();
+  std::vector<uchar> buf;
+  if (!cv::imencode(ext, bgr, buf, {cv::IMWRITE_PNG_COMPRESSION, 1})) {
+    throw DataError(fmt::format("{}: cannot encode image", label));
+  }
+  return {buf.begin(), buf.end()};
+}
+
+void write_rgb_image(const std::string& path, const cv::Mat& rgb) {
+  const std::string bytes = encode_rgb_image(rgb, fs::path(path).extension().string(), path);
   write_atomically(path, [&](const std::string& tmp) {
-    std::vector<uchar> buf;
-    if (!cv::imencode(ext, bgr, buf, {cv::IMWRITE_PNG_COMPRESSION, 1})) {
-      throw DataError(fmt::format("{}: cannot encode image", path));
-    }
     FILE* f = std::fopen(tmp.c_str(), "wb");
     if (f == nullptr) throw DataError(fmt::format("{}: cannot open for writing", tmp));
-    const size_t n = std::fwrite(buf.data(), 1, buf.size(), f);
+    const size_t n = std::fwrite(bytes.data(), 1, bytes.size(), f);
     const int rc = std::fclose(f);
-    if (n != buf.size() || rc != 0) throw DataError(fmt::format("{}: write failed", tmp));
+    if (n != bytes.size() || rc != 0) throw DataError(fmt::format("{}: write failed", tmp));
   });
 }
 

@@ -19,6 +19,10 @@ cv::Mat decode_rgb_image(const std::string& bytes, const std::string& label);
 // include the first and the last (max_frames <= 0: all). DataError when none can be read.
 std::vector<cv::Mat> read_frames(const std::string& video, int max_frames = 0);
 
+// An RGB image encoded as `ext` (".png", or any imwrite extension), the bytes write_rgb_image
+// writes; DataError naming `label` on failure.
+std::string encode_rgb_image(const cv::Mat& rgb, const std::string& ext, const std::string& label);
+
 // Writes an RGB image as PNG (or any imwrite extension), atomically; DataError on failure.
 void write_rgb_image(const std::string& path, const cv::Mat& rgb);
 

@@ -1,13 +1,12 @@
 #include "serve/detector_service.h"
 
 #include <fmt/format.h>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <ATen/Parallel.h>
 
 #include "common/error.h"
 #include "common/log.h"
+#include "data/video_frames.h"
 #include "eval/detector.h"
 #include "eval/ranking.h"
 #include "kernels/threads.h"
@@ -22,15 +21,6 @@ using nlohmann::json;
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-
-// The image as the model sees it (S x S RGB), as a PNG for the page.
-std::string png_of(const cv::Mat& rgb) {
-  cv::Mat bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-  std::vector<uint8_t> png;
-  MOTIF_CHECK(cv::imencode(".png", bgr, png), "could not encode the rendered image as PNG");
-  return std::string(png.begin(), png.end());
 }
 
 json batch_json(const JobResult& r) {
@@ -145,7 +135,7 @@ json DetectorService::score(const ScoreRequest& r) {
             {"results", results},
             {"batch", batch_json(result)},
             {"seconds", seconds_since(t0)}};
-  if (r.return_image) j["image_png"] = base64_encode(png_of(image));
+  if (r.return_image) j["image_png"] = base64_encode(data::encode_rgb_image(image, ".png", "the rendered image"));
   return j;
 }
 

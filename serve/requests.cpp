@@ -61,14 +61,18 @@ std::vector<data::Point2> trajectory_from_json(const json& t, const std::string&
   return points;
 }
 
+// A form field holding JSON text.
+json form_json(const std::string& text, const std::string& field) {
+  try {
+    return json::parse(text);
+  } catch (const json::exception& e) {
+    bad_request(fmt::format("form field '{}' is not valid JSON ({})", field, first_line(e.what())));
+  }
+}
+
 std::vector<data::Point2> trajectory_from_text(const std::string& text, const std::string& field,
                                                const RequestLimits& limits) {
-  json t;
-  try {
-    t = json::parse(text);
-  } catch (const json::exception& e) {
-    bad_request(fmt::format("'{}' is not valid JSON ({})", field, first_line(e.what())));
-  }
+  json t = form_json(text, field);
   if (t.is_object() && t.contains("trajectory")) t = t["trajectory"];  // trajectory.json's other form
   return trajectory_from_json(t, field, limits);
 }
@@ -111,6 +115,19 @@ void check_motion_count(size_t count, const RequestLimits& limits) {
   }
 }
 
+// A JSON list of motion descriptions ("motions" of a body, or of a form as JSON text).
+std::vector<std::string> motions_from_json(const json& m, const RequestLimits& limits) {
+  if (!m.is_array()) bad_request(fmt::format("'motions' must be a list of strings, got {}", m.type_name()));
+  check_motion_count(m.size(), limits);
+  std::vector<std::string> motions;
+  for (size_t i = 0; i < m.size(); ++i) {
+    const std::string field = fmt::format("motions[{}]", i);
+    if (!m[i].is_string()) bad_request(fmt::format("'{}' must be a string, got {}", field, m[i].type_name()));
+    motions.push_back(checked_text(m[i].get<std::string>(), field, limits));
+  }
+  return motions;
+}
+
 double checked_threshold(double t) {
   if (!(t >= 0.0 && t <= 1.0)) bad_request(fmt::format("'threshold' = {} is outside [0, 1]", t));
   return t;
@@ -126,14 +143,7 @@ ScoreRequest parse_score_json(const std::string& body, const RequestLimits& limi
   if (j.contains("motion")) {
     r.motions.push_back(text_field(j, "motion", "", limits));
   } else if (j.contains("motions")) {
-    const auto& m = j["motions"];
-    if (!m.is_array()) bad_request(fmt::format("'motions' must be a list of strings, got {}", m.type_name()));
-    check_motion_count(m.size(), limits);
-    for (size_t i = 0; i < m.size(); ++i) {
-      const std::string field = fmt::format("motions[{}]", i);
-      if (!m[i].is_string()) bad_request(fmt::format("'{}' must be a string, got {}", field, m[i].type_name()));
-      r.motions.push_back(checked_text(m[i].get<std::string>(), field, limits));
-    }
+    r.motions = motions_from_json(j["motions"], limits);
   } else {
     bad_request("'motions' is missing (a list of motion descriptions, or 'motion')");
   }
@@ -163,18 +173,7 @@ ScoreRequest parse_score_form(const FormFields& fields, const RequestLimits& lim
   const std::string* motions_json = one("motions");
   if (motions.first != motions.second && motions_json != nullptr) bad_request("give either 'motions' (JSON list) or 'motion' fields, not both");
   if (motions_json != nullptr) {
-    json m;
-    try {
-      m = json::parse(*motions_json);
-    } catch (const json::exception& e) {
-      bad_request(fmt::format("form field 'motions' is not valid JSON ({})", first_line(e.what())));
-    }
-    if (!m.is_array()) bad_request(fmt::format("'motions' must be a list of strings, got {}", m.type_name()));
-    check_motion_count(m.size(), limits);
-    for (size_t i = 0; i < m.size(); ++i) {
-      if (!m[i].is_string()) bad_request(fmt::format("'motions[{}]' must be a string, got {}", i, m[i].type_name()));
-      r.motions.push_back(checked_text(m[i].get<std::string>(), fmt::format("motions[{}]", i), limits));
-    }
+    r.motions = motions_from_json(form_json(*motions_json, "motions"), limits);
   } else {
     check_motion_count(static_cast<size_t>(std::distance(motions.first, motions.second)), limits);
     size_t i = 0;
