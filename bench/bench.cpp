@@ -12,6 +12,7 @@
 #include "common/error.h"
 #include "common/log.h"
 #include "data/pair_stream.h"
+#include "kernels/batch_invariant.h"
 #include "kernels/blas_gemm.h"
 #include "kernels/fused_or_reference.h"
 #include "kernels/gemm_profile.h"
@@ -184,8 +185,11 @@ struct StepProbe {
 class VariantRunner {
  public:
   VariantRunner(const BenchConfig& bench_config, const BenchOptions& opt, const std::string& mode, bool share,
-                KernelSet kernels = KernelSet::all_fused())
-      : train_(mode == "train"), kernels_(kernels), session_(train::open_session(bench_config.run)) {
+                KernelSet kernels = KernelSet::all_fused(), bool batch_invariant = false)
+      : train_(mode == "train"),
+        kernels_(kernels),
+        batch_invariant_(batch_invariant),
+        session_(train::open_session(bench_config.run)) {
     const auto& config = bench_config.run;
     const auto& b = bench_config.bench;
     group_ = opt.group >= 0 ? opt.group : b.group;
@@ -209,6 +213,7 @@ class VariantRunner {
     r.mode = mode;
     r.layout = group_ == 0 ? "plain" : (share ? "shared-prefix" : "unshared groups");
     r.kernels = kernels.label();
+    if (batch_invariant) r.kernels = (r.kernels == "fused" ? "" : r.kernels + ", ") + "batch-invariant products";
     r.precision = config.train.bf16 ? "bf16" : "fp32";
     r.images_per_step = maker_->images();
     r.prompts_per_step = maker_->rows();
@@ -242,6 +247,7 @@ class VariantRunner {
 
   PhaseSeconds step(StepProbe* probe = nullptr) {
     set_kernels(kernels_);  // the thread policy follows (oneDNN or not)
+    ScopedBatchInvariantProducts invariant(batch_invariant_);
     auto& model = session_.model;
     PhaseSeconds p;
     auto t = Clock::now();
@@ -288,6 +294,7 @@ class VariantRunner {
  private:
   bool train_;
   KernelSet kernels_;
+  bool batch_invariant_;
   int64_t group_ = 0;
   train::Session session_;
   std::unique_ptr<train::TrainingOptimizer> optimizer_;
@@ -393,9 +400,12 @@ std::vector<BenchResult> run_bench(const BenchConfig& bench_config, const BenchO
     variants.emplace_back(mode, opt.share);
     if (opt.with_unshared && opt.share) variants.emplace_back(mode, false);
   }
-  for (const auto& k : kernel_sets) {
-    for (const auto& [mode, share] : variants) {
-      runners.push_back(std::make_unique<VariantRunner>(bench_config, opt, mode, share, k));
+  for (const bool invariant : {false, true}) {
+    if (invariant && !opt.with_batch_invariant) break;
+    for (const auto& k : kernel_sets) {
+      for (const auto& [mode, share] : variants) {
+        runners.push_back(std::make_unique<VariantRunner>(bench_config, opt, mode, share, k, invariant));
+      }
     }
   }
   std::vector<PhaseSeconds> totals(runners.size());

@@ -35,6 +35,8 @@ struct BenchOptions {
                                         // (kernels/fused_or_reference.h), interleaved: the fused kernels' gain
   std::vector<std::string> without_kernels;  // also run every variant with just this kernel on
                                              // its reference (kernels/fused_or_reference.h names), interleaved
+  bool with_batch_invariant = false;  // also run every variant with batch-invariant products
+                                      // (kernels/batch_invariant.h), interleaved: what the mode costs
   // Data-parallel (under motif launch): training steps average their gradients over the world
   // (train/data_parallel.h); samples/s and GFLOP/s are the world's, the peak rank 0's × world.
   distributed::ProcessGroup* world = nullptr;

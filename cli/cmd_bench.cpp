@@ -42,6 +42,9 @@ Action register_bench(CLI::App& app) {
   cmd->add_option("--without-kernel", a->options.without_kernels,
                   "also run every variant with this one kernel on its plain ATen composition, interleaved "
                   "(its gain alone; repeatable): " + fmt::format("{}", fmt::join(kernel_names(), ", ")));
+  cmd->add_flag("--with-batch-invariant", a->options.with_batch_invariant,
+                "also run every variant with batch-invariant products, interleaved (what motif serve's exact "
+                "batching costs)");
   cmd->add_flag("!--no-bf16-deviation", a->options.bf16_deviation,
                 "with train.bf16, skip the fp32 step on the same weights (it needs an fp32 copy of the model)");
   cmd->add_option("--set", a->sets, "override a key: --set train.bf16=true (repeatable)");

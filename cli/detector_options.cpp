@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "common/error.h"
+#include "kernels/batch_invariant.h"
 
 namespace motif::cli {
 
@@ -19,10 +20,15 @@ std::shared_ptr<DetectorOptions> add_detector_options(CLI::App* cmd) {
   cmd->add_option("--dtype", o->dtype,
                   "with --model: frozen weights in memory, f32 (default) or bf16 (as a train.bf16 run scores; "
                   "what a 7B model needs on 24 GB)");
+  cmd->add_flag("--batch-invariant", o->batch_invariant,
+                "every product in fixed tiles of rows, on one thread each: a prompt gets the same bits beside any "
+                "other prompts of its shape, so motif serve --batch-rows answers as motif score --batch-invariant "
+                "bit for bit; 0.65-0.88x the speed (docs/serve.md#exactness-and-batching)");
   return o;
 }
 
 train::Session open_detector(const DetectorOptions& o) {
+  set_batch_invariant_products(o.batch_invariant);
   if (!o.run.empty()) {
     auto s = train::open_run(o.run, o.best);
     train::prepare_for_scoring(s);

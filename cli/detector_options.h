@@ -15,9 +15,11 @@ struct DetectorOptions {
   std::string run, model, adapter, config, tokenizer = "checkpoints/llama-tokenizer/tokenizer.model";
   std::string system_prompt = "curious_user", question = "motif", dtype = "f32";
   bool best = false;
+  bool batch_invariant = false;  // products as fixed row tiles (kernels/batch_invariant.h)
 };
 
 std::shared_ptr<DetectorOptions> add_detector_options(CLI::App* cmd);
+// Also sets the process's product mode from options.batch_invariant.
 train::Session open_detector(const DetectorOptions& options);
 
 // What answers files call the detector (model_vqa's "model_id"): the run folder's name (plus

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "common/error.h"
+#include "kernels/batch_invariant.h"
 #include "kernels/blas_threads.h"
 #include "kernels/fused_or_reference.h"
 #include "kernels/gemm_profile.h"
@@ -129,6 +130,16 @@ void gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, floa
   auto call = shape_of(trans_a, trans_b, m, n, k);
   call.onednn = onednn_sgemm();
   call.threads = call.onednn ? openmp_threads() : openblas_threads();
+  if (batch_invariant_products()) {
+    call.threads = 1;
+    call.m = kInvariantRowTile;
+    for_invariant_tiles(trans_a, m, n, k, a, lda, beta, c, ldc, [&](const float* ta, int64_t tlda, float* tc, int64_t tldc) {
+      run_recorded(call, [&] {
+        gemm_rows_unrecorded(trans_a, trans_b, kInvariantRowTile, n, k, alpha, ta, tlda, b, ldb, beta, tc, tldc);
+      });
+    });
+    return;
+  }
   run_recorded(call, [&] { gemm_rows_unrecorded(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc); });
 }
 
@@ -140,12 +151,23 @@ void bf16_gemm_rows(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k,
   auto call = shape_of(trans_a, trans_b, m, n, k);
   call.onednn = true, call.bf16 = true;
   call.threads = openmp_threads();
-  run_recorded(call, [&] {
-    const int status = dnnl_bf16_gemm()(trans_a ? 'T' : 'N', trans_b ? 'T' : 'N', m, n, k, alpha, a, lda, b, ldb,
-                                        beta, c, ldc);
-    MOTIF_CHECK(status == 0, "oneDNN: dnnl_gemm_bf16bf16f32 failed (status {}) on [{}, {}]·[{}, {}]", status, m, k,
-                k, n);
-  });
+  auto product = [&](int64_t rows, const uint16_t* pa, int64_t pa_ld, float* pc, int64_t pc_ld) {
+    run_recorded(call, [&] {
+      const int status = dnnl_bf16_gemm()(trans_a ? 'T' : 'N', trans_b ? 'T' : 'N', rows, n, k, alpha, pa, pa_ld, b,
+                                          ldb, beta, pc, pc_ld);
+      MOTIF_CHECK(status == 0, "oneDNN: dnnl_gemm_bf16bf16f32 failed (status {}) on [{}, {}]·[{}, {}]", status, rows,
+                  k, k, n);
+    });
+  };
+  if (batch_invariant_products()) {
+    call.threads = 1;
+    call.m = kInvariantRowTile;
+    for_invariant_tiles(trans_a, m, n, k, a, lda, beta, c, ldc, [&](const uint16_t* ta, int64_t tlda, float* tc, int64_t tldc) {
+      product(kInvariantRowTile, ta, tlda, tc, tldc);
+    });
+    return;
+  }
+  product(m, a, lda, c, ldc);
 }
 
 }  // namespace motif

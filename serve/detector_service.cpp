@@ -9,6 +9,7 @@
 #include "data/video_frames.h"
 #include "eval/detector.h"
 #include "eval/ranking.h"
+#include "kernels/batch_invariant.h"
 #include "kernels/threads.h"
 #include "processor/prompt.h"
 #include "serve/api_error.h"
@@ -59,48 +60,85 @@ cv::Mat DetectorService::render(const MotionInput& in) const {
   }
 }
 
+namespace {
+
+// What decides a shared-prefix group's padded shapes in a forward pass: its prefix's tokens, its
+// longest continuation and its row count. Groups alike in all three run beside each other with
+// exactly the shapes each has alone.
+struct GroupShape {
+  int64_t prefix_tokens, continuation_tokens, rows;
+  bool operator==(const GroupShape& o) const {
+    return prefix_tokens == o.prefix_tokens && continuation_tokens == o.continuation_tokens && rows == o.rows;
+  }
+};
+
+GroupShape shape_of(const train::BatchBuilder& builder, const std::vector<train::Example>& group) {
+  const auto in = train::build_group_batch(builder, {group}).inputs;
+  return {in.prefix_ids.size(1), in.continuation_ids.size(1), static_cast<int64_t>(group.size())};
+}
+
+}  // namespace
+
 // On the model thread. Group jobs: each job's descriptions in pieces of group_rows (one
 // shared-prefix group each, as score_examples cuts them), the pieces of all jobs packed in order
-// into forward passes of at most max_rows rows. A pairs job: score_examples as motif rank runs it.
+// into forward passes of at most max_rows rows. With batch-invariant products a pass takes only
+// pieces of the first one's shape (each piece then computes exactly as it would alone; the others
+// follow in passes of their own). A pairs job: score_examples as motif rank runs it.
 std::vector<std::vector<eval::Scored>> DetectorService::score_jobs(const std::vector<const Job*>& jobs) {
   auto& model = session_.model;
   const auto& builder = *session_.builder;
   std::vector<std::vector<eval::Scored>> out(jobs.size());
   if (jobs.size() == 1 && jobs[0]->kind == JobKind::kPairs) {
     out[0] = eval::score_examples(model, builder, jobs[0]->examples, options_.pair_batch);
+    const auto n = static_cast<int64_t>(jobs[0]->examples.size());
+    forward_passes_ += (n + options_.pair_batch - 1) / options_.pair_batch;
     return out;
   }
   struct Piece {
     size_t job, first, count;
+    std::vector<train::Example> group;
+    std::vector<eval::Scored> scored;
   };
   std::vector<Piece> pieces;
   for (size_t j = 0; j < jobs.size(); ++j) {
     MOTIF_CHECK(jobs[j]->kind == JobKind::kGroup, "a pairs job batched with others");
-    const size_t n = jobs[j]->examples.size();
-    for (size_t first = 0; first < n; first += static_cast<size_t>(options_.group_rows)) {
-      pieces.push_back({j, first, std::min(n - first, static_cast<size_t>(options_.group_rows))});
+    const auto& ex = jobs[j]->examples;
+    for (size_t first = 0; first < ex.size(); first += static_cast<size_t>(options_.group_rows)) {
+      const size_t count = std::min(ex.size() - first, static_cast<size_t>(options_.group_rows));
+      pieces.push_back({j, first, count,
+                        {ex.begin() + static_cast<std::ptrdiff_t>(first), ex.begin() + static_cast<std::ptrdiff_t>(first + count)},
+                        {}});
     }
   }
-  for (size_t p = 0; p < pieces.size();) {
-    std::vector<std::vector<train::Example>> groups;
-    std::vector<Piece> in_pass;
+  const bool exact = options_.queue.max_rows > 1 && batch_invariant_products();
+  std::vector<GroupShape> shapes;
+  if (exact) {
+    for (const auto& piece : pieces) shapes.push_back(shape_of(builder, piece.group));
+  }
+  std::vector<bool> done(pieces.size(), false);
+  for (size_t head = 0; head < pieces.size(); ++head) {
+    if (done[head]) continue;
+    std::vector<size_t> in_pass;
     int64_t rows = 0;
-    while (p < pieces.size() && (in_pass.empty() || rows + static_cast<int64_t>(pieces[p].count) <= options_.queue.max_rows)) {
-      const auto& piece = pieces[p++];
-      const auto& ex = jobs[piece.job]->examples;
-      groups.emplace_back(ex.begin() + static_cast<std::ptrdiff_t>(piece.first),
-                          ex.begin() + static_cast<std::ptrdiff_t>(piece.first + piece.count));
-      in_pass.push_back(piece);
-      rows += static_cast<int64_t>(piece.count);
+    for (size_t p = head; p < pieces.size(); ++p) {
+      if (done[p] || (exact && !(shapes[p] == shapes[head]))) continue;
+      if (!in_pass.empty() && rows + static_cast<int64_t>(pieces[p].count) > options_.queue.max_rows) break;
+      in_pass.push_back(p);
+      done[p] = true;
+      rows += static_cast<int64_t>(pieces[p].count);
     }
+    std::vector<std::vector<train::Example>> groups;
+    for (const size_t p : in_pass) groups.push_back(pieces[p].group);
     const auto scored = eval::score_group_batch(model, builder, train::build_group_batch(builder, groups));
+    ++forward_passes_;
     size_t at = 0;
-    for (const auto& piece : in_pass) {
-      out[piece.job].insert(out[piece.job].end(), scored.begin() + static_cast<std::ptrdiff_t>(at),
-                            scored.begin() + static_cast<std::ptrdiff_t>(at + piece.count));
-      at += piece.count;
+    for (const size_t p : in_pass) {
+      pieces[p].scored.assign(scored.begin() + static_cast<std::ptrdiff_t>(at),
+                              scored.begin() + static_cast<std::ptrdiff_t>(at + pieces[p].count));
+      at += pieces[p].count;
     }
   }
+  for (auto& piece : pieces) out[piece.job].insert(out[piece.job].end(), piece.scored.begin(), piece.scored.end());
   return out;
 }
 
@@ -187,7 +225,8 @@ json DetectorService::info() const {
   j["batching"] = {{"group_rows", options_.group_rows},
                    {"pair_batch", options_.pair_batch},
                    {"batch_rows", options_.queue.max_rows},
-                   {"exact", options_.queue.max_rows == 1},
+                   {"batch_invariant_products", batch_invariant_products()},
+                   {"exact", options_.queue.max_rows == 1 || batch_invariant_products()},
                    {"max_wait_ms", static_cast<double>(options_.queue.max_wait.count()) / 1000.0},
                    {"queue_capacity", options_.queue.capacity}};
   j["limits"] = {{"max_descriptions", options_.limits.max_descriptions},
@@ -203,7 +242,8 @@ json DetectorService::health() const {
           {"uptime_seconds", seconds_since(started_)},
           {"waiting", queue_->waiting()},
           {"served", queue_->served()},
-          {"batches", queue_->batches()}};
+          {"batches", queue_->batches()},
+          {"forward_passes", forward_passes_.load()}};
 }
 
 }  // namespace motif::serve

@@ -6,12 +6,15 @@
 // groups of at most `group_rows` (score's --batch-size), one forward pass each — the same bits.
 // With QueueOptions::max_rows > 1 the groups of requests that arrive together run as one forward
 // pass of at most max_rows rows: faster on small models, and P(1) within 1e-5 of motif score's
-// (the GEMMs block by row count; tests/serve/batching_test.cpp). A /v1/rank request is scored as
+// (the GEMMs block by row count; tests/serve/batching_test.cpp). With batch-invariant products
+// (kernels/batch_invariant.h) a pass takes only groups of one shape, and the answers are
+// `motif score --batch-invariant`'s bit for bit. A /v1/rank request is scored as
 // `motif rank` scores a folder: pairs in batches of `pair_batch` (rank's --batch-size), as one job.
 #pragma once
 
 #include <nlohmann/json.hpp>
 
+#include <atomic>
 #include <chrono>
 #include <memory>
 #include <string>
@@ -56,6 +59,7 @@ class DetectorService {
   eval::InputRenderer renderer_;
   ServiceOptions options_;
   std::chrono::steady_clock::time_point started_;
+  std::atomic<int64_t> forward_passes_{0};
   std::unique_ptr<ScoringQueue> queue_;  // last: its model thread uses the members above
 };
 

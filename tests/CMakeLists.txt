@@ -19,7 +19,7 @@ motif_torch_free(${MOTIF_COMMON_TEST_SRCS})
 motif_test(common_tests SRCS ${MOTIF_COMMON_TEST_SRCS} DEPS motif_common)
 
 motif_test(kernels_tests
-  SRCS kernels/fused_ops_test.cpp kernels/vector_kernels_test.cpp kernels/bf16_gemm_test.cpp kernels/dropout_test.cpp
+  SRCS kernels/fused_ops_test.cpp kernels/vector_kernels_test.cpp kernels/bf16_gemm_test.cpp kernels/dropout_test.cpp kernels/batch_invariant_test.cpp
   DEPS motif_kernels motif_model motif_weights motif_lora)
 
 motif_test(model_tests

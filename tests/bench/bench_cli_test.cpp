@@ -112,6 +112,15 @@ TEST(BenchCli, ReferenceKernelsRunBesideTheFusedOnes) {
   EXPECT_EQ(counts[0], counts[1]);
 }
 
+// Scoring with batch-invariant products beside the tuned products: same FLOPs, its own row.
+TEST(BenchCli, BatchInvariantProductsRunBesideTheTunedOnes) {
+  const auto r = bench("--mode score --with-batch-invariant --steps 1 --set bench.warmup=0");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("| score shared-prefix | "));
+  EXPECT_THAT(r.out, HasSubstr("| score shared-prefix (batch-invariant products) | "));
+  EXPECT_THAT(r.out, HasSubstr("| fp32 | batch-invariant products | "));
+}
+
 // One kernel on its reference beside the fused set; the causal blocks also change the FLOP count
 // (a 264-token prefix runs in 2 row blocks: fewer scores than the full causal matrix).
 TEST(BenchCli, WithoutKernelRunsThatKernelOnItsReference) {

@@ -251,22 +251,26 @@ TEST_F(ServeCli, ScoreEqualsMotifScoreBitForBitFromJsonFormAndTrajectory) {
   EXPECT_EQ(png.substr(1, 3), "PNG");
 }
 
-// Four requests sent at once: by default each runs alone (bit for bit `motif score`); with
-// --batch-rows they are batched into shared forward passes, within the shared-prefix tolerance.
-TEST_F(ServeCli, ConcurrentRequestsRunAloneBitForBitOrBatchedWithinTolerance) {
+// Five requests sent at once: by default each runs alone (bit for bit `motif score`); with
+// --batch-rows they are batched into shared forward passes, within the shared-prefix tolerance;
+// with --batch-rows and --batch-invariant, bit for bit `motif score --batch-invariant` (the two
+// requests with the same texts share a pass, the others run in passes of their own shapes).
+TEST_F(ServeCli, ConcurrentRequestsRunAloneOrBatchedBitForBitOrBatchedWithinTolerance) {
   struct Case {
     std::string demo, task;
     std::vector<std::string> motions;
-    json expected;
+    json expected, expected_invariant;
   };
   std::vector<Case> cases = {{w.demos[0], kTask, {"move up", "move down"}, {}},
                              {w.demos[1], "wipe the table", {"move left and right 2 times"}, {}},
                              {w.demos[2], "brush the hair", {"move down", "make a circle", "move right", "stay"}, {}},
-                             {w.demos[3], kTask, {"move up"}, {}}};
+                             {w.demos[3], kTask, {"move up"}, {}},
+                             {w.demos[1], kTask, {"move up", "move down"}, {}}};
   for (auto& k : cases) {
-    k.expected = motif_json(fmt::format("score {} --image {}/last.png --task \"{}\" {} --json", w.detector_args(), k.demo,
-                                        k.task, motion_flags(k.motions)),
-                            dir);
+    const auto command = fmt::format("score {} --image {}/last.png --task \"{}\" {} --json", w.detector_args(), k.demo,
+                                     k.task, motion_flags(k.motions));
+    k.expected = motif_json(command, dir);
+    k.expected_invariant = motif_json(command + " --batch-invariant", dir);
   }
   auto send_all = [&](const ServeProcess& p) {
     std::vector<json> served(cases.size());
@@ -298,7 +302,23 @@ TEST_F(ServeCli, ConcurrentRequestsRunAloneBitForBitOrBatchedWithinTolerance) {
     }
     largest_batch = std::max(largest_batch, batched[i].at("batch").at("jobs").get<int64_t>());
   }
-  EXPECT_GT(largest_batch, 1) << "four requests sent at once within the 300 ms batch wait were never batched";
+  EXPECT_GT(largest_batch, 1) << "five requests sent at once within the 300 ms batch wait were never batched";
+
+  ServeProcess invariant(w.detector_args() + " --batch-rows 64 --batch-wait-ms 300 --batch-invariant", dir);
+  const auto info = json::parse(invariant.client().Get("/v1/info")->body);
+  EXPECT_EQ(info.at("batching").at("batch_invariant_products"), true);
+  EXPECT_EQ(info.at("batching").at("exact"), true);
+  auto passes = [&] { return json::parse(invariant.client().Get("/v1/health")->body).at("forward_passes").get<int64_t>(); };
+  const int64_t passes_before = passes();
+  const auto exact = send_all(invariant);
+  largest_batch = 0;
+  for (size_t i = 0; i < cases.size(); ++i) {
+    expect_same_results(exact[i], cases[i].expected_invariant);
+    largest_batch = std::max(largest_batch, exact[i].at("batch").at("jobs").get<int64_t>());
+  }
+  EXPECT_GT(largest_batch, 1) << "never batched with --batch-invariant";
+  EXPECT_LT(passes() - passes_before, static_cast<int64_t>(cases.size()))
+      << "the two requests of the same texts should share a forward pass";
 }
 
 TEST_F(ServeCli, RankEqualsMotifRank) {

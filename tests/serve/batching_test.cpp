@@ -1,13 +1,15 @@
-// What `motif serve`'s two batching modes rest on. Alone (the default), a request's groups run
+// What `motif serve`'s batching modes rest on. Alone (the default), a request's groups run
 // exactly as `motif score` runs them, and a forward pass is deterministic: the same bits every
 // time. Batched with other requests (--batch-rows > 1), the GEMMs see more rows and choose
 // their blocking by the row count, so a group's scores move in the last bits — within the 1e-5
-// the shared-prefix groups promise (model/shared_prefix.h), whatever the batch-mates.
+// the shared-prefix groups promise (model/shared_prefix.h), whatever the batch-mates. With
+// batch-invariant products (--batch-invariant) and same-shaped mates, not a bit moves.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "eval/detector.h"
+#include "kernels/batch_invariant.h"
 #include "tests/support/tiny_session.h"
 #include "train/group_batch.h"
 
@@ -77,6 +79,41 @@ TEST_F(Batching, BatchMatesOfAnySizeAndPromptMoveAGroupWithinTheSharedPrefixTole
     EXPECT_LE(p, kBatchedTolerance);
     EXPECT_LE(l, kBatchedTolerance);
   }
+}
+
+// With batch-invariant products (kernels/batch_invariant.h) and batch-mates of the same shapes
+// (prefix tokens, longest continuation, rows: what motif serve's exact batching puts in one pass),
+// a group's every bit is what it gets alone — beside a copy of itself, or beside another image
+// with the same texts, first or second. Mates of other shapes pad its prompts, which is why the
+// service runs them in passes of their own; and without the mode even a copy moves the bits.
+TEST_F(Batching, WithBatchInvariantProductsSameShapedBatchMatesLeaveEveryBitAlone) {
+  auto& s = *session_;
+  auto expect_same = [](const std::vector<eval::Scored>& alone, const std::vector<eval::Scored>& batched,
+                        size_t offset, const char* what) {
+    ASSERT_LE(offset + alone.size(), batched.size()) << what;
+    for (size_t i = 0; i < alone.size(); ++i) {
+      EXPECT_EQ(alone[i].p1, batched[offset + i].p1) << what << ", row " << i;
+      EXPECT_EQ(alone[i].logit_diff, batched[offset + i].logit_diff) << what << ", row " << i;
+    }
+  };
+  auto other_image = groups_[0];
+  for (auto& ex : other_image) ex.image = groups_[1][0].image, ex.demo_id = groups_[1][0].demo_id;
+  ASSERT_FALSE(groups_[0][0].image.data == other_image[0].image.data);
+  {
+    ScopedBatchInvariantProducts invariant;
+    const auto a = score(s, {groups_[0]}), b = score(s, {other_image});
+    const auto twice = score(s, {groups_[0], groups_[0]});
+    const auto pair = score(s, {other_image, groups_[0]});
+    expect_same(a, twice, 0, "beside a copy, first");
+    expect_same(a, twice, a.size(), "beside a copy, second");
+    expect_same(b, pair, 0, "other image, first");
+    expect_same(a, pair, b.size(), "after another image");
+    EXPECT_NE(a[0].p1, b[0].p1) << "the two images should score differently";
+  }
+  const auto a = score(s, {groups_[0]}), twice = score(s, {groups_[0], groups_[0]});
+  int moved = 0;
+  for (size_t i = 0; i < a.size(); ++i) moved += a[i].p1 != twice[i].p1 || a[i].p1 != twice[a.size() + i].p1;
+  EXPECT_GT(moved, 0) << "the tuned GEMMs gave a copy the same bits: the mode would cost for nothing";
 }
 
 }  // namespace
