@@ -80,9 +80,9 @@ void for_invariant_tiles(bool trans_a, int64_t m, int64_t n, int64_t k, const T*
           std::memcpy(tile_a.data() + i * k, a + (first + i) * lda, sizeof(T) * static_cast<size_t>(k));
         }
       }
-      if (beta != 0.0f) {
-        std::fill(tile_c.begin(), tile_c.end(), 0.0f);
+      if (beta != 0.0f) {  // c's rows in, the padding rows zero
         for (int64_t i = 0; i < used; ++i) std::memcpy(tile_c.data() + i * n, c + (first + i) * ldc, sizeof(float) * n);
+        std::fill(tile_c.begin() + used * n, tile_c.end(), 0.0f);
       }
       product(tile_a.data(), trans_a ? rows : k, tile_c.data(), n);
       for (int64_t i = 0; i < used; ++i) std::memcpy(c + (first + i) * ldc, tile_c.data() + i * n, sizeof(float) * n);
