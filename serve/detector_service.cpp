@@ -60,25 +60,6 @@ cv::Mat DetectorService::render(const MotionInput& in) const {
   }
 }
 
-namespace {
-
-// What decides a shared-prefix group's padded shapes in a forward pass: its prefix's tokens, its
-// longest continuation and its row count. Groups alike in all three run beside each other with
-// exactly the shapes each has alone.
-struct GroupShape {
-  int64_t prefix_tokens, continuation_tokens, rows;
-  bool operator==(const GroupShape& o) const {
-    return prefix_tokens == o.prefix_tokens && continuation_tokens == o.continuation_tokens && rows == o.rows;
-  }
-};
-
-GroupShape shape_of(const train::BatchBuilder& builder, const std::vector<train::Example>& group) {
-  const auto in = train::build_group_batch(builder, {group}).inputs;
-  return {in.prefix_ids.size(1), in.continuation_ids.size(1), static_cast<int64_t>(group.size())};
-}
-
-}  // namespace
-
 // On the model thread. Group jobs: each job's descriptions in pieces of group_rows (one
 // shared-prefix group each, as score_examples cuts them), the pieces of all jobs packed in order
 // into forward passes of at most max_rows rows. With batch-invariant products a pass takes only
@@ -111,9 +92,9 @@ std::vector<std::vector<eval::Scored>> DetectorService::score_jobs(const std::ve
     }
   }
   const bool exact = options_.queue.max_rows > 1 && batch_invariant_products();
-  std::vector<GroupShape> shapes;
+  std::vector<train::GroupShape> shapes;
   if (exact) {
-    for (const auto& piece : pieces) shapes.push_back(shape_of(builder, piece.group));
+    for (const auto& piece : pieces) shapes.push_back(train::group_shape(builder, piece.group));
   }
   std::vector<bool> done(pieces.size(), false);
   for (size_t head = 0; head < pieces.size(); ++head) {
@@ -128,7 +109,7 @@ std::vector<std::vector<eval::Scored>> DetectorService::score_jobs(const std::ve
       rows += static_cast<int64_t>(pieces[p].count);
     }
     std::vector<std::vector<train::Example>> groups;
-    for (const size_t p : in_pass) groups.push_back(pieces[p].group);
+    for (const size_t p : in_pass) groups.push_back(std::move(pieces[p].group));
     const auto scored = eval::score_group_batch(model, builder, train::build_group_batch(builder, groups));
     ++forward_passes_;
     size_t at = 0;

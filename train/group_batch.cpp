@@ -24,7 +24,58 @@ at::Tensor padded_rows(const std::vector<std::vector<int64_t>>& seqs, int64_t pa
   return ids;
 }
 
+
+// A group's prompts split at their longest common prefix (through the image, before the first
+// description's "▁"): the prefix's ids, and each prompt's continuation up to its answer position.
+struct GroupSplit {
+  std::vector<int64_t> prefix;
+  std::vector<std::vector<int64_t>> continuations;  // one per member, through the "▁" before the digit
+  std::vector<int64_t> positions;                   // each continuation's answer index
+};
+
+GroupSplit split_group(const BatchBuilder& builder, const std::vector<Example>& members, size_t g) {
+  if (members.empty()) throw DataError(fmt::format("group {} of the batch has no prompts", g));
+  std::vector<processor::PromptIds> prompts;
+  size_t common = SIZE_MAX;
+  for (const auto& ex : members) {
+    if (ex.task != members.front().task || ex.demo_id != members.front().demo_id) {
+      throw DataError(fmt::format("a shared-prefix group needs one demo (image) and one task, got demo {} "
+                                  "\"{}\" beside demo {} \"{}\"", ex.demo_id, ex.task,
+                                  members.front().demo_id, members.front().task));
+    }
+    prompts.push_back(builder.prompt_ids(ex));
+    const auto& ids = prompts.back().ids;
+    const auto& first = prompts.front().ids;
+    size_t n = 0;
+    while (n < ids.size() && n < first.size() && ids[n] == first[n]) ++n;
+    common = std::min({common, n, static_cast<size_t>(prompts.back().space_index)});
+  }
+  // The prefix must hold the image (its features are spliced into the prefix only).
+  const auto& first = prompts.front().ids;
+  const auto image_at = std::find(first.begin(), first.end(), builder.config().image_token_index) - first.begin();
+  if (static_cast<size_t>(image_at) >= common) {
+    throw DataError(fmt::format("demo {}: the group's prompts differ before the image (common prefix {} "
+                                "tokens, image at {})", members.front().demo_id, common, image_at));
+  }
+  GroupSplit out;
+  out.prefix.assign(first.begin(), first.begin() + static_cast<std::ptrdiff_t>(common));
+  for (const auto& p : prompts) {
+    const auto end = static_cast<size_t>(p.space_index) + 1;
+    out.continuations.emplace_back(p.ids.begin() + static_cast<std::ptrdiff_t>(common),
+                                   p.ids.begin() + static_cast<std::ptrdiff_t>(end));
+    out.positions.push_back(p.space_index - static_cast<int64_t>(common));
+  }
+  return out;
+}
+
 }  // namespace
+
+GroupShape group_shape(const BatchBuilder& builder, const std::vector<Example>& group) {
+  const auto split = split_group(builder, group, 0);
+  GroupShape shape{static_cast<int64_t>(split.prefix.size()), 0, static_cast<int64_t>(group.size())};
+  for (const auto& c : split.continuations) shape.continuation_tokens = std::max(shape.continuation_tokens, static_cast<int64_t>(c.size()));
+  return shape;
+}
 
 GroupBatch build_group_batch(const BatchBuilder& builder, const std::vector<std::vector<Example>>& groups) {
   MOTIF_CHECK(!groups.empty(), "empty group batch");
@@ -36,39 +87,14 @@ GroupBatch build_group_batch(const BatchBuilder& builder, const std::vector<std:
   GroupBatch out;
   for (size_t g = 0; g < groups.size(); ++g) {
     const auto& members = groups[g];
-    if (members.empty()) throw DataError(fmt::format("group {} of the batch has no prompts", g));
-    std::vector<processor::PromptIds> prompts;
-    size_t common = SIZE_MAX;
-    for (const auto& ex : members) {
-      if (ex.task != members.front().task || ex.demo_id != members.front().demo_id) {
-        throw DataError(fmt::format("a shared-prefix group needs one demo (image) and one task, got demo {} "
-                                    "\"{}\" beside demo {} \"{}\"", ex.demo_id, ex.task,
-                                    members.front().demo_id, members.front().task));
-      }
-      prompts.push_back(builder.prompt_ids(ex));
-      const auto& ids = prompts.back().ids;
-      const auto& first = prompts.front().ids;
-      size_t n = 0;
-      while (n < ids.size() && n < first.size() && ids[n] == first[n]) ++n;
-      common = std::min({common, n, static_cast<size_t>(prompts.back().space_index)});
-    }
-    // The prefix must hold the image (its features are spliced into the prefix only).
-    const auto& first = prompts.front().ids;
-    const auto image_at = std::find(first.begin(), first.end(), config.image_token_index) - first.begin();
-    if (static_cast<size_t>(image_at) >= common) {
-      throw DataError(fmt::format("demo {}: the group's prompts differ before the image (common prefix {} "
-                                  "tokens, image at {})", members.front().demo_id, common, image_at));
-    }
-    prefixes.emplace_back(first.begin(), first.begin() + static_cast<std::ptrdiff_t>(common));
-    out.prefix_tokens += static_cast<int64_t>(common) - 1;
+    auto split = split_group(builder, members, g);
+    out.prefix_tokens += static_cast<int64_t>(split.prefix.size()) - 1;
+    prefixes.push_back(std::move(split.prefix));
     for (size_t k = 0; k < members.size(); ++k) {
-      const auto& p = prompts[k];
-      const auto end = static_cast<size_t>(p.space_index) + 1;  // through the "▁" before the digit
-      continuations.emplace_back(p.ids.begin() + static_cast<std::ptrdiff_t>(common),
-                                 p.ids.begin() + static_cast<std::ptrdiff_t>(end));
-      out.continuation_tokens += static_cast<int64_t>(end - common);
+      out.continuation_tokens += static_cast<int64_t>(split.continuations[k].size());
+      continuations.push_back(std::move(split.continuations[k]));
       group_of_row.push_back(static_cast<int64_t>(g));
-      positions.push_back(p.space_index - static_cast<int64_t>(common));
+      positions.push_back(split.positions[k]);
       labels.push_back(members[k].label);
       out.examples.push_back(&members[k]);
     }

@@ -29,6 +29,17 @@ struct GroupBatch {
 // demos otherwise. The image of a group is its first example's.
 GroupBatch build_group_batch(const BatchBuilder& builder, const std::vector<std::vector<Example>>& groups);
 
+// What decides a group's padded shapes in a forward pass: its prefix's tokens (the image
+// placeholder counted once), its longest continuation and its prompts. Groups of one shape run
+// beside each other with exactly the shapes each has alone. Tokenizes only (no image work).
+struct GroupShape {
+  int64_t prefix_tokens = 0, continuation_tokens = 0, rows = 0;
+  bool operator==(const GroupShape& o) const {
+    return prefix_tokens == o.prefix_tokens && continuation_tokens == o.continuation_tokens && rows == o.rows;
+  }
+};
+GroupShape group_shape(const BatchBuilder& builder, const std::vector<Example>& group);
+
 // The same examples in groups of consecutive examples with the same demo id (shard order keeps a
 // demo's pairs together).
 std::vector<std::vector<Example>> group_by_demo(std::vector<Example> examples);
