@@ -11,6 +11,7 @@
 #include "bench/op_profile.h"
 #include "common/error.h"
 #include "common/log.h"
+#include "common/memory_usage.h"
 #include "data/pair_stream.h"
 #include "kernels/batch_invariant.h"
 #include "kernels/blas_gemm.h"
@@ -467,6 +468,7 @@ std::vector<BenchResult> run_bench(const BenchConfig& bench_config, const BenchO
     r.peak_between_max = world * *std::max_element(round_peaks.begin(), round_peaks.end());
     r.peak_fraction = r.achieved_gflops / r.peak_between_steps;  // both the world's
     r.peak_rss_mb = peak_rss_mb();
+    r.huge_pages_mb = anonymous_huge_pages_kib() / 1024;
     if (opt.world != nullptr) {
       r.probe_bytes = kProbeBytes;
       r.probe_seconds = probe_seconds;
@@ -517,6 +519,7 @@ std::string bench_report(const BenchResult& r) {
   line(fmt::format("| achieved | {:.1f} GFLOP/s = {:.1f}% of the {} peak |", r.achieved_gflops,
                    100 * r.peak_fraction, r.precision));
   line(fmt::format("| peak RSS | {} MB |", r.peak_rss_mb));
+  if (!r.heap_pages.empty()) line(fmt::format("| heap | {}, {} MB on huge pages after the steps |", r.heap_pages, r.huge_pages_mb));
   if (r.world_size > 1) {
     line(fmt::format("| data-parallel | {} ranks; all-reduce {:.2f} MB of fp32 gradients per step in {:.4f} s "
                      "({:.1f}% of the step, {:.0f} MB/s); rates are the world's, the peak rank 0's × {} |",

@@ -1,6 +1,6 @@
 # The motif binary: one thin subcommand per file.
 # Commands that touch no tensors compile without the torch precompiled header.
-set(MOTIF_TORCH_FREE_CLI_SRCS cmd_launch.cpp cmd_synth.cpp cmd_build_shards.cpp cmd_shards.cpp cmd_render.cpp)
+set(MOTIF_TORCH_FREE_CLI_SRCS huge_page_heap.cpp cmd_launch.cpp cmd_synth.cpp cmd_build_shards.cpp cmd_shards.cpp cmd_render.cpp)
 add_executable(motif
   main.cpp commands.cpp model_options.cpp forward_runner.cpp detector_options.cpp scoring_inputs.cpp
   cmd_inspect.cpp cmd_forward.cpp cmd_convert.cpp cmd_init.cpp cmd_merge.cpp cmd_tokenize.cpp cmd_preprocess.cpp
@@ -17,5 +17,7 @@ motif_torch_free(${MOTIF_TORCH_FREE_CLI_SRCS})
 if(NOT MOTIF_SANITIZE)
   find_library(TCMALLOC_MINIMAL NAMES tcmalloc_minimal libtcmalloc_minimal.so.4 REQUIRED)
   target_link_libraries(motif PRIVATE -Wl,--no-as-needed ${TCMALLOC_MINIMAL} -Wl,--as-needed)
+  # cli/huge_page_heap.cpp wraps tcmalloc's system allocator (gperftools' MallocExtension).
+  set_source_files_properties(huge_page_heap.cpp PROPERTIES COMPILE_DEFINITIONS MOTIF_WITH_TCMALLOC)
 endif()
 install(TARGETS motif RUNTIME DESTINATION bin)

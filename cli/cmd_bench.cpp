@@ -10,6 +10,7 @@
 
 #include "bench/bench.h"
 #include "cli/commands.h"
+#include "cli/huge_page_heap.h"
 #include "distributed/process_group.h"
 #include "kernels/fused_or_reference.h"
 
@@ -53,7 +54,8 @@ Action register_bench(CLI::App& app) {
     // Under motif launch (WORLD_SIZE > 1) training steps average their gradients over the ranks.
     const auto group = distributed::join_world();
     a->options.world = group.get();
-    const auto result = bench::run_bench(config, a->options);
+    auto result = bench::run_bench(config, a->options);
+    for (auto& r : result) r.heap_pages = heap_pages_description();
     if (group == nullptr || group->rank() == 0) {
       std::printf("%s", bench::bench_report(result).c_str());
       std::fflush(stdout);

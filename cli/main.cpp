@@ -12,6 +12,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/huge_page_heap.h"
 #include "common/error.h"
 #include "common/exit_guard.h"
 #include "common/image_limits.h"
@@ -34,6 +35,7 @@ int finish(int code) {
 
 int main(int argc, char** argv) {
   motif::reexec_for_openmp_waiting(argv);
+  motif::cli::use_huge_page_heap();
   motif::apply_image_pixel_limit();
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);  // our errors name the image instead
   CLI::App app{"motif: MotIF motion success detection with LLaVA-1.5 (C++ / LibTorch)"};

@@ -24,6 +24,17 @@ MemoryUsage memory_usage() {
   return u;
 }
 
+int64_t anonymous_huge_pages_kib() {
+  std::ifstream rollup("/proc/self/smaps_rollup");
+  std::string key;
+  int64_t kib = 0;
+  while (rollup >> key) {
+    if (key == "AnonHugePages:") rollup >> kib;
+    rollup.ignore(1 << 16, '\n');
+  }
+  return kib;
+}
+
 std::string format_memory(const MemoryUsage& u) {
   constexpr double kGiB = 1024.0 * 1024.0;  // KiB per GiB
   return fmt::format("RSS {:.2f} GiB (heap {:.2f} + mapped {:.2f}), peak {:.2f} GiB", u.resident_kib / kGiB,

@@ -21,6 +21,10 @@ struct MemoryUsage {
 // Zeros where /proc is unavailable.
 MemoryUsage memory_usage();
 
+// Anonymous memory on transparent huge pages (AnonHugePages of /proc/self/smaps_rollup; the
+// kernel walks every mapping for it, so not for every step); 0 where unavailable.
+int64_t anonymous_huge_pages_kib();
+
 // "RSS 18.31 GiB (heap 5.12 + mapped 13.19), peak 20.60 GiB".
 std::string format_memory(const MemoryUsage& usage);
 

@@ -25,13 +25,14 @@ struct Result {
   std::string out, err;
 };
 
-Result bench(const std::string& args) {
+// ENV: assignments before the binary ("MOTIF_HUGE_PAGES=0").
+Result bench(const std::string& args, const std::string& env = "") {
   const auto dir = test::temp_dir("bench_cli");
   const auto out = dir + "/stdout.txt", err = dir + "/stderr.txt";
   Result r;
   // From the repository root: the bench configs name the fixture tokenizer relative to it.
-  r.code = test::run_command(fmt::format("{{ cd {} && {} --threads 1 bench --config {} --set bench.peak_seconds=0.05 {} > {} 2> {}; }}", test::repo_root(),
-                                         test::motif_binary(), medium_config(), args, out, err));
+  r.code = test::run_command(fmt::format("{{ cd {} && {} {} --threads 1 bench --config {} --set bench.peak_seconds=0.05 {} > {} 2> {}; }}",
+                                         test::repo_root(), env, test::motif_binary(), medium_config(), args, out, err));
   r.out = test::read_file(out);
   r.err = test::read_file(err);
   return r;
@@ -119,6 +120,40 @@ TEST(BenchCli, BatchInvariantProductsRunBesideTheTunedOnes) {
   EXPECT_THAT(r.out, HasSubstr("| score shared-prefix | "));
   EXPECT_THAT(r.out, HasSubstr("| score shared-prefix (batch-invariant products) | "));
   EXPECT_THAT(r.out, HasSubstr("| fp32 | batch-invariant products | "));
+}
+
+// The kernel's transparent-huge-page setting: the bracketed word of "always [madvise] never".
+std::string kernel_thp_mode() {
+  const auto line = test::read_file("/sys/kernel/mm/transparent_hugepage/enabled");
+  const auto open = line.find('['), close = line.find(']');
+  return open != std::string::npos && close > open ? line.substr(open + 1, close - open - 1) : "";
+}
+
+// The heap on transparent huge pages (cli/huge_page_heap.h): the report says what the heap ran on
+// and how much of it was on huge pages after the steps; MOTIF_HUGE_PAGES=0 keeps tcmalloc's ranges
+// on 4 KiB pages.
+TEST(BenchCli, HeapRunsOnTransparentHugePagesUnlessTurnedOff) {
+  const auto mode = kernel_thp_mode();
+  if (mode.empty() || mode == "never") GTEST_SKIP() << "this kernel's transparent huge pages are off";
+  const std::regex heap(R"(\| heap \| (.+), ([0-9]+) MB on huge pages after the steps \|)");
+  std::smatch m;
+
+  const auto on = bench("--mode train --steps 1 --set bench.warmup=0");
+  ASSERT_EQ(on.code, 0) << on.err;
+  ASSERT_TRUE(std::regex_search(on.out, m, heap)) << on.out;
+  if (m[1].str() == "the build's allocator (no tcmalloc)") GTEST_SKIP() << "a sanitizer build keeps its own allocator";
+  EXPECT_EQ(m[1].str(), "transparent huge pages (kernel: " + mode + ")");
+  EXPECT_GT(std::stoll(m[2].str()), 0);
+
+  const auto off = bench("--mode train --steps 1 --set bench.warmup=0", "MOTIF_HUGE_PAGES=0");
+  ASSERT_EQ(off.code, 0) << off.err;
+  ASSERT_TRUE(std::regex_search(off.out, m, heap)) << off.out;
+  EXPECT_EQ(m[1].str(), "4 KiB pages (MOTIF_HUGE_PAGES=0)");
+  // Under `always` memory the program does not take through tcmalloc (thread stacks) may still be
+  // huge; under `madvise` nothing is.
+  if (mode == "madvise") {
+    EXPECT_EQ(std::stoll(m[2].str()), 0);
+  }
 }
 
 // One kernel on its reference beside the fused set; the causal blocks also change the FLOP count
