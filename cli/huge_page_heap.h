@@ -20,8 +20,8 @@ namespace motif::cli {
 // builds without tcmalloc (sanitizers).
 void use_huge_page_heap();
 
-// "transparent huge pages (madvise)", "4 KiB pages (MOTIF_HUGE_PAGES=0)", ...: what the heap
-// runs on, for bench headers and logs.
+// "transparent huge pages (kernel: madvise)", "4 KiB pages (MOTIF_HUGE_PAGES=0)", ...: what the
+// heap runs on, for the bench report.
 std::string heap_pages_description();
 
 }  // namespace motif::cli

@@ -19,6 +19,8 @@ command -v /usr/bin/time >/dev/null 2>&1 || {
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 echo "kernel transparent huge pages: $(cat /sys/kernel/mm/transparent_hugepage/enabled 2>/dev/null || echo absent)"
 echo
+# mean FILE [FORMAT]: the mean of the numbers in FILE, one per line.
+mean() { awk -v f="${2:-%.3f}" '{s+=$1} END {printf f, s/NR}' "$1"; }
 echo "| config | mode | heap | step s | % of peak | peak RSS MB | minor faults | huge vs 4 KiB |"
 echo "|---|---|---|---:|---:|---:|---:|---:|"
 for config in $CONFIGS; do
@@ -36,7 +38,6 @@ for config in $CONFIGS; do
         grep -oP '^faults \K[0-9]+' "$work/time" >>"$work/$config.$mode.$pages.faults"
       done
     done
-    mean() { awk -v f="${2:-%.3f}" '{s+=$1} END {printf f, s/NR}' "$1"; }
     huge=$(mean "$work/$config.$mode.huge.step") small=$(mean "$work/$config.$mode.small.step")
     for pages in huge small; do
       label="huge pages"; ratio=$(awk -v a="$small" -v b="$huge" 'BEGIN {printf "%.2f×", a/b}')
