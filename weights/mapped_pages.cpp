@@ -19,9 +19,11 @@ struct Mappings {
   std::map<uintptr_t, uintptr_t> ranges;  // begin → end
 };
 
+// Never destroyed: a file held by a static (a model kept for the process's life) unregisters its
+// mapping during static destruction, after a function-local static registry would have gone.
 Mappings& mappings() {
-  static Mappings m;
-  return m;
+  static auto* m = new Mappings;
+  return *m;
 }
 
 }  // namespace
