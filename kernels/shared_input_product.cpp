@@ -17,6 +17,13 @@ std::vector<int64_t> offsets_of(const std::vector<int64_t>& widths) {
   return out;
 }
 
+// [A_1; …; A_n]ᵀ as a row-major [in, Σ r] matrix: the same one copy as concatenating the A_i, laid
+// out so that x·[A]ᵀ is a plain product. oneDNN's fp32 GEMM runs a narrow transposed right operand
+// at ~70% of the speed of a row-major one ([1625, 4096]·[4096, 384]: 281 against 403 GFLOP/s).
+at::Tensor transposed_rows(at::TensorList lora_a) {
+  return at::cat(lora_a).t().contiguous();  // [Σ r, in] -> [in, Σ r]
+}
+
 struct SharedInputLinearsFunction : public torch::autograd::Function<SharedInputLinearsFunction> {
   // x [N, in]; weights W_i [out_i, in]; lora_a A_i [r_i, in] and lora_b B_i [out_i, r_i] for every
   // linear or for none -> Y_i [N, out_i], column views of one [N, Σ out_i] buffer.
@@ -33,7 +40,7 @@ struct SharedInputLinearsFunction : public torch::autograd::Function<SharedInput
     fp32_mm_out(y, x, all_weights.t(), 1.0f, 0.0f);                               // x·[W]ᵀ
     at::Tensor t = at::empty({0}, x.options());
     if (!lora_a.empty()) {
-      t = fp32_mm(x, at::cat(lora_a).t());                                         // [N, Σ r] = x·[A]ᵀ
+      t = fp32_mm(x, transposed_rows(lora_a));                                     // [N, Σ r] = x·[A]ᵀ
       for (int64_t i = 0; i < count; ++i) {                                        // Y_i += s_i·T_i·B_iᵀ
         fp32_mm_out(y.narrow(1, col[i], outs[i]), t.narrow(1, rank_col[i], ranks[i]), lora_b[i].t(),
                     static_cast<float>(scalings[i]), 1.0f);

@@ -24,7 +24,9 @@ struct LoraAddFunction : public torch::autograd::Function<LoraAddFunction> {
   static at::Tensor forward(AutogradContext* ctx, at::Tensor y, const at::Tensor& x, const at::Tensor& a,
                             const at::Tensor& b, double scaling) {
     SkinnyGemmScope skinny;
-    auto xa = fp32_mm(x, a.t());                                                   // [N, r]
+    // Aᵀ copied row-major [in, r]: oneDNN runs x·Aᵀ on a narrow transposed operand at ~70% of the
+    // plain product's speed (kernels/shared_input_product.cpp); the copy costs a tenth of that.
+    auto xa = fp32_mm(x, a.t().contiguous());                                     // [N, r]
     fp32_mm_out(y, xa, b.t(), static_cast<float>(scaling), /*beta=*/1.0f);         // += s·[N, r]·[r, out]
     ctx->mark_dirty({y});
     ctx->save_for_backward({x, a, b, xa});
