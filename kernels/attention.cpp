@@ -168,10 +168,14 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
     const int64_t groups = prefix_k.size(0);
     auto qg = q.view({groups, q.size(0) / groups, q.size(1), q.size(2), q.size(3)}).permute({0, 2, 1, 3, 4}).contiguous();
     const auto m = dims_of(qg, own_k, prefix_k);
+    // Each head's prefix keys and values as their own row-major [P, d] matrices (as views they are
+    // rows H·d apart): oneDNN runs the products on them faster than the copy costs
+    // (docs/performance.md#fused-kernels, grouped_attention).
+    const auto keys = prefix_k.contiguous(), values = prefix_v.contiguous();  // (G, Hkv, P, d)
     auto probs = at::empty({m.groups, m.heads, m.per_group, m.t, m.p + m.s}, q.options());  // scores, then probabilities
     for_each_group_kv_head(m, [&](int64_t g, int64_t hk) {
       auto out = rows_of(probs, m, g, hk, 0, m.p);
-      fp32_mm_out(out, rows_of(qg, m, g, hk, 0, m.d), prefix_k[g][hk].t());  // (rep·K·T, d)·(d, P)
+      fp32_mm_out(out, rows_of(qg, m, g, hk, 0, m.d), keys[g][hk].t());  // (rep·K·T, d)·(d, P)
     });
     const Matrices Q(qg, "q"), K(own_k, "own_k"), V(own_v, "own_v"), P(probs, "scores");
     {
@@ -193,7 +197,7 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
     auto out = at::empty({m.groups, m.heads, m.per_group, m.t, m.d}, q.options());
     for_each_group_kv_head(m, [&](int64_t g, int64_t hk) {
       auto o = rows_of(out, m, g, hk, 0, m.d);
-      fp32_mm_out(o, rows_of(probs, m, g, hk, 0, m.p), prefix_v[g][hk]);  // (rep·K·T, P)·(P, d)
+      fp32_mm_out(o, rows_of(probs, m, g, hk, 0, m.p), values[g][hk]);  // (rep·K·T, P)·(P, d)
     });
     {
       const Matrices O(out, "out");
@@ -202,7 +206,7 @@ struct GroupedPrefixAttentionFunction : public torch::autograd::Function<Grouped
                   O.at({g, h, k}), O.ld());
       });
     }
-    ctx->save_for_backward({qg, own_k, own_v, prefix_k, prefix_v, probs});
+    ctx->save_for_backward({qg, own_k, own_v, keys, values, probs});
     return out.permute({0, 2, 3, 1, 4}).reshape({m.groups * m.per_group, m.t, m.heads * m.d});  // rows in order
   }
 
