@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include "common/error.h"
+#include "common/mapped_pages.h"
 #include "kernels/blas_gemm.h"
 #include "kernels/fused_or_reference.h"
 #include "kernels/shared_input_product.h"
@@ -14,6 +15,9 @@ namespace {
 // blocks of one buffer. Otherwise they are packed now: one buffer, each weight set to its block
 // (set_data; their own storages are freed, so memory does not grow), and later calls find them
 // packed. A weight replaced afterwards (a checkpoint load, a dtype change) gets packed again.
+// Weights that were views of a checkpoint's mapping hand its pages back once copied
+// (common/mapped_pages.h): otherwise the resident set holds those bytes twice — at 7B the 9 GB of
+// q, k, v, gate and up (a scoring bench peaked at 23.4 GB of this machine's 24).
 at::Tensor packed_weights(const std::vector<LinearImpl*>& linears) {
   const auto& first = linears[0]->weight;
   const int64_t in = first.size(1);
@@ -29,13 +33,18 @@ at::Tensor packed_weights(const std::vector<LinearImpl*>& linears) {
   c10::InferenceMode normal_tensors(false);  // parameters must not become inference tensors
   at::NoGradGuard no_grad;
   std::vector<at::Tensor> weights;
-  for (auto* l : linears) weights.push_back(l->weight);
+  std::vector<std::pair<const void*, size_t>> old_bytes;  // set_data below repoints the tensors
+  for (auto* l : linears) {
+    weights.push_back(l->weight);
+    old_bytes.emplace_back(l->weight.data_ptr(), l->weight.nbytes());
+  }
   auto all = at::cat(weights);                                                    // [Σ out, in]
   int64_t row = 0;
   for (auto* l : linears) {
     l->weight.set_data(all.narrow(0, row, l->out_features));
     row += l->out_features;
   }
+  for (const auto& [data, bytes] : old_bytes) drop_mapped_pages(data, bytes);  // false for heap tensors
   return all;
 }
 

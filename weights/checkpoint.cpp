@@ -7,7 +7,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/strings.h"
-#include "weights/mapped_pages.h"
+#include "common/mapped_pages.h"
 #include "weights/safetensors.h"
 #include "weights/tensor_source.h"
 

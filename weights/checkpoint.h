@@ -39,7 +39,7 @@ struct SaveOptions {
   std::map<std::string, std::string> metadata;
   // The tensor stored for a parameter (default: the parameter itself), before the cast to dtype.
   std::function<at::Tensor(const std::string& name, const at::Tensor& value)> transform;
-  // Hand each parameter's mapped pages back once it is written (weights/mapped_pages.h), for
+  // Hand each parameter's mapped pages back once it is written (common/mapped_pages.h), for
   // commands that stream a model through once: resident memory then holds about one tensor.
   bool drop_mapped_pages = false;
 };

@@ -18,7 +18,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
-#include "weights/mapped_pages.h"
+#include "common/mapped_pages.h"
 
 namespace motif::weights {
 namespace {

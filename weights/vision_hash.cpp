@@ -9,7 +9,7 @@
 
 #include "common/hashing.h"
 #include "model/llava.h"
-#include "weights/mapped_pages.h"
+#include "common/mapped_pages.h"
 
 namespace motif::weights {
 namespace {

@@ -1,9 +1,12 @@
-#include "weights/mapped_pages.h"
+#include "common/mapped_pages.h"
 
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
 #include "common/memory_usage.h"
+#include "kernels/blas_gemm.h"
+#include "model/linear.h"
+#include "model/shared_input_linears.h"
 #include "tests/support/test_support.h"
 #include "weights/safetensors.h"
 
@@ -26,6 +29,39 @@ TEST(MappedPages, WrittenTensorsPagesGoBackAndTheValuesStay) {
   EXPECT_TRUE(drop_mapped_pages(view.data_ptr(), view.nbytes()));
   EXPECT_LT(rss_file_kib(), touched - 30 * 1024) << "the tensor's pages should have left the resident set";
   EXPECT_TRUE(at::equal(view, values)) << "a dropped page faults back in with the file's bytes";
+}
+
+// Packing mapped weights for one shared-input product (model/shared_input_linears.h) copies them
+// into one buffer; the mapping's pages then leave the resident set instead of being held twice.
+TEST(MappedPages, PackingMappedWeightsHandsTheirPagesBack) {
+  if (!onednn_sgemm_loaded()) GTEST_SKIP() << "the shared-input product (and its packing) runs on oneDNN";
+  const auto path = test::temp_dir("mapped_pages") + "/qkv.safetensors";
+  std::vector<std::pair<std::string, at::Tensor>> tensors;
+  for (const char* name : {"q", "k", "v"}) tensors.emplace_back(name, at::randn({1024, 2048}));  // 8 MiB each
+  write_safetensors(path, tensors);
+  auto file = SafetensorsFile::open(path);
+  std::vector<model::Linear> owners;
+  std::vector<model::LinearImpl*> linears;
+  for (const auto& [name, value] : tensors) {
+    model::Linear lin(2048, 1024, false, at::TensorOptions().dtype(at::kFloat));
+    at::NoGradGuard no_grad;
+    lin->weight.set_data(file->tensor(name));
+    lin->weight.requires_grad_(false);
+    ASSERT_TRUE(at::equal(lin->weight, value));  // every page of the mapping touched
+    owners.push_back(lin);
+    linears.push_back(lin.get());
+  }
+  const auto x = at::randn({4, 2048});
+  std::vector<at::Tensor> expected;
+  for (auto* l : linears) expected.push_back(l->forward(x));
+  const int64_t before = rss_file_kib();
+  const auto out = model::shared_input_linears(linears, x);
+  EXPECT_LT(rss_file_kib(), before - 20 * 1024) << "the packed weights' 24 MiB of mapped pages should be handed back";
+  EXPECT_EQ(linears[1]->weight.data_ptr<float>(), linears[0]->weight.data_ptr<float>() + 1024 * 2048) << "packed";
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_TRUE(at::equal(linears[i]->weight, tensors[i].second)) << tensors[i].first << ": values kept";
+    EXPECT_TRUE(at::allclose(out[i], expected[i], 1e-5, 1e-5)) << tensors[i].first;
+  }
 }
 
 TEST(MappedPages, AWrittenPageIsNeverDiscarded) {

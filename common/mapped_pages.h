@@ -14,7 +14,7 @@
 
 #include <cstddef>
 
-namespace motif::weights {
+namespace motif {
 
 // SafetensorsFile registers each mapping it makes and removes it before unmapping.
 void register_file_mapping(const void* begin, size_t bytes);
@@ -25,4 +25,4 @@ void unregister_file_mapping(const void* begin);
 // mapping — heap tensors, pickled .bin tensors — so any tensor may be passed.
 bool drop_mapped_pages(const void* data, size_t bytes);
 
-}  // namespace motif::weights
+}  // namespace motif

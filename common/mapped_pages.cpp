@@ -1,4 +1,4 @@
-#include "weights/mapped_pages.h"
+#include "common/mapped_pages.h"
 
 #include <fcntl.h>
 #include <sys/mman.h>
@@ -11,7 +11,7 @@
 #include <mutex>
 #include <vector>
 
-namespace motif::weights {
+namespace motif {
 namespace {
 
 struct Mappings {
@@ -85,4 +85,4 @@ bool drop_mapped_pages(const void* data, size_t bytes) {
   return ok;
 }
 
-}  // namespace motif::weights
+}  // namespace motif
