@@ -4,7 +4,8 @@
 // the process's resident set (as file-backed pages) until the mapping goes. A command that streams
 // a model through once (`motif convert`, `motif merge`) calls drop_mapped_pages after writing each
 // tensor, so its resident set holds about one tensor of the checkpoint at a time; the vision-weights
-// hash does the same (a run on cached features never needs the tower's pages again).
+// hash does the same (a run on cached features never needs the tower's pages again), and so does
+// the packing of shared-input weights once it has copied them (model/shared_input_linears.cpp).
 //
 // Pages still backed by the file are unmapped (MADV_DONTNEED: a later read faults them back in from
 // the page cache, with the file's bytes). A page this process wrote (copy-on-write; found in

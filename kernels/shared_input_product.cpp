@@ -17,9 +17,10 @@ std::vector<int64_t> offsets_of(const std::vector<int64_t>& widths) {
   return out;
 }
 
-// [A_1; …; A_n]ᵀ as a row-major [in, Σ r] matrix: the same one copy as concatenating the A_i, laid
-// out so that x·[A]ᵀ is a plain product. oneDNN's fp32 GEMM runs a narrow transposed right operand
-// at ~70% of the speed of a row-major one ([1625, 4096]·[4096, 384]: 281 against 403 GFLOP/s).
+// [A_1; …; A_n]ᵀ as a row-major [in, Σ r] matrix, so that x·[A]ᵀ is a plain product: oneDNN's fp32
+// GEMM runs a narrow transposed right operand at ~70% of the speed of a row-major one
+// ([1625, 4096]·[4096, 384]: 281 against 403 GFLOP/s). Concatenated, then transposed: copying each
+// A_iᵀ into its column block of one [in, Σ r] buffer (strided writes) measured slower than the two copies.
 at::Tensor transposed_rows(at::TensorList lora_a) {
   return at::cat(lora_a).t().contiguous();  // [Σ r, in] -> [in, Σ r]
 }

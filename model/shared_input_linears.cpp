@@ -33,18 +33,14 @@ at::Tensor packed_weights(const std::vector<LinearImpl*>& linears) {
   c10::InferenceMode normal_tensors(false);  // parameters must not become inference tensors
   at::NoGradGuard no_grad;
   std::vector<at::Tensor> weights;
-  std::vector<std::pair<const void*, size_t>> old_bytes;  // set_data below repoints the tensors
-  for (auto* l : linears) {
-    weights.push_back(l->weight);
-    old_bytes.emplace_back(l->weight.data_ptr(), l->weight.nbytes());
-  }
+  for (auto* l : linears) weights.push_back(l->weight);
   auto all = at::cat(weights);                                                    // [Σ out, in]
   int64_t row = 0;
   for (auto* l : linears) {
+    drop_mapped_pages(l->weight.data_ptr(), l->weight.nbytes());  // copied into `all`; false for heap tensors
     l->weight.set_data(all.narrow(0, row, l->out_features));
     row += l->out_features;
   }
-  for (const auto& [data, bytes] : old_bytes) drop_mapped_pages(data, bytes);  // false for heap tensors
   return all;
 }
 
