@@ -204,6 +204,7 @@ class VariantRunner {
       model->train();
     } else {
       train::prepare_for_scoring(session_);  // as motif eval/score/rank: LoRA merged into fp32 weights
+      train::score_on_heap_weights(session_);  // as motif eval and serve
     }
     const auto policy = opt.shards.empty() ? data::FeatureCachePolicy{}
                                            : train::feature_cache_policy(model, data::FeatureCacheUse::kAuto);

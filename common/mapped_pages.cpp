@@ -26,6 +26,14 @@ Mappings& mappings() {
   return *m;
 }
 
+// Whether [b, e) lies inside one registered range; the caller holds the mutex.
+bool inside_a_mapping(const Mappings& m, uintptr_t b, uintptr_t e) {
+  auto it = m.ranges.upper_bound(b);
+  if (it == m.ranges.begin()) return false;
+  it = std::prev(it);
+  return b >= it->first && e <= it->second;
+}
+
 }  // namespace
 
 void register_file_mapping(const void* begin, size_t bytes) {
@@ -41,15 +49,19 @@ void unregister_file_mapping(const void* begin) {
   m.ranges.erase(reinterpret_cast<uintptr_t>(begin));
 }
 
+bool in_file_mapping(const void* data, size_t bytes) {
+  const auto b = reinterpret_cast<uintptr_t>(data);
+  auto& m = mappings();
+  std::lock_guard<std::mutex> lock(m.mutex);
+  return bytes > 0 && inside_a_mapping(m, b, b + bytes);
+}
+
 bool drop_mapped_pages(const void* data, size_t bytes) {
   const auto b = reinterpret_cast<uintptr_t>(data);
   const uintptr_t e = b + bytes;
   auto& m = mappings();
   std::lock_guard<std::mutex> lock(m.mutex);  // the mapping cannot go while we advise
-  auto it = m.ranges.upper_bound(b);
-  if (bytes == 0 || it == m.ranges.begin()) return false;
-  it = std::prev(it);
-  if (b < it->first || e > it->second) return false;
+  if (bytes == 0 || !inside_a_mapping(m, b, e)) return false;
   // Whole pages inside the range only: a neighbour's bytes on a shared page stay resident.
   const auto page = static_cast<uintptr_t>(::sysconf(_SC_PAGESIZE));
   const uintptr_t first = (b + page - 1) / page * page;

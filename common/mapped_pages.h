@@ -5,7 +5,8 @@
 // a model through once (`motif convert`, `motif merge`) calls drop_mapped_pages after writing each
 // tensor, so its resident set holds about one tensor of the checkpoint at a time; the vision-weights
 // hash does the same (a run on cached features never needs the tower's pages again), and so does
-// the packing of shared-input weights once it has copied them (model/shared_input_linears.cpp).
+// the packing of shared-input weights once it has copied them (model/shared_input_linears.cpp),
+// and a frozen Linear's first inference product once it has copied its weight (model/linear.cpp).
 //
 // Pages still backed by the file are unmapped (MADV_DONTNEED: a later read faults them back in from
 // the page cache, with the file's bytes). A page this process wrote (copy-on-write; found in
@@ -20,6 +21,9 @@ namespace motif {
 // SafetensorsFile registers each mapping it makes and removes it before unmapping.
 void register_file_mapping(const void* begin, size_t bytes);
 void unregister_file_mapping(const void* begin);
+
+// Whether [data, data + bytes) lies inside a registered mapping (a zero-copy checkpoint view).
+bool in_file_mapping(const void* data, size_t bytes);
 
 // Drops the file-backed whole pages of [data, data + bytes) from the resident set when the range
 // lies inside a registered mapping. Returns false (and does nothing) for memory that is not such a

@@ -2,11 +2,33 @@
 
 #include <torch/torch.h>
 
+#include "common/mapped_pages.h"
 #include "kernels/blas_gemm.h"
 #include "kernels/linear_function.h"
 #include "model/module_util.h"
 
 namespace motif::model {
+namespace {
+
+// A weight that is a view of a checkpoint's mapping becomes a heap copy, and the mapping's pages
+// are handed back (the resident set does not grow). Returns whether it copied.
+bool copy_mapped_weight_to_heap(at::Tensor& weight) {
+  if (!in_file_mapping(weight.data_ptr(), weight.nbytes()) || !weight.is_contiguous()) return false;
+  c10::InferenceMode normal_tensors(false);  // parameters must not become inference tensors
+  at::NoGradGuard no_grad;
+  auto copy = weight.clone();
+  drop_mapped_pages(weight.data_ptr(), weight.nbytes());
+  weight.set_data(copy);
+  return true;
+}
+
+}  // namespace
+
+void copy_mapped_weights_on_first_use(torch::nn::Module& module) {
+  for (const auto& m : module.modules(/*include_self=*/true)) {
+    if (auto* linear = m->as<LinearImpl>()) linear->copy_mapped_weight_on_first_use(true);
+  }
+}
 
 LinearImpl::LinearImpl(int64_t in, int64_t out, bool has_bias, const at::TensorOptions& options)
     : in_features(in), out_features(out) {
@@ -22,8 +44,13 @@ at::Tensor LinearImpl::forward(const at::Tensor& x) {
   // fp32 on oneDNN; or frozen bf16 weights on fp32 activations (train.bf16), oneDNN's bf16 GEMM.
   const bool fp32_gemm = weight.scalar_type() == at::kFloat && onednn_sgemm();
   const bool bf16_gemm = weight.scalar_type() == at::kBFloat16 && !weight.requires_grad() && bf16_gemm_kernel();
-  at::Tensor y = in_dtype == at::kFloat && (fp32_gemm || bf16_gemm) ? kernels::linear_on_gemm(rows, weight, bias)
-                                                                     : kernels::linear_reference(rows, weight, bias);  // [N, out]
+  const bool on_gemm = in_dtype == at::kFloat && (fp32_gemm || bf16_gemm);
+  // Inference (no delta, or a plain low-rank one: no active dropout) in a long scoring session.
+  if (copy_mapped_weight_ && on_gemm && !weight.requires_grad() && (!delta_ || delta_->low_rank())) {
+    copy_mapped_weight_to_heap(weight);
+    copy_mapped_weight_ = false;  // once
+  }
+  at::Tensor y = on_gemm ? kernels::linear_on_gemm(rows, weight, bias) : kernels::linear_reference(rows, weight, bias);  // [N, out]
   if (delta_) delta_->add_to(y, rows);
   auto shape = x.sizes().vec();
   shape.back() = out_features;

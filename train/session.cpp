@@ -48,11 +48,64 @@ Session open_session(const TrainConfig& cfg, const std::string& adapter_dir) {
     lc.validate(cfg.source_file + ": lora");
     s.adapter = lora::inject_lora(s.model, lc, cfg.train.seed);
   }
+  use_run_dtypes(s);
   s.tokenizer = processor::Tokenizer::load(resolve_shipped(cfg.tokenizer));
   s.builder = std::make_unique<BatchBuilder>(
       s.tokenizer, s.model_config,
       PromptSettings{processor::system_prompt(cfg.data.system_prompt), cfg.data.question, cfg.train.loss});
   return s;
+}
+
+namespace {
+
+// The base tensors (canonical names) a run with `trainable` trains in full.
+bool trains_in_full(const TrainableSection& tr, const std::string& name) {
+  return (tr.projector && name.rfind("multi_modal_projector.", 0) == 0) ||
+         (tr.vision_tower && name.rfind("vision_tower.", 0) == 0) ||
+         (tr.language_model && name.rfind("language_model.", 0) == 0);
+}
+
+bool is_adapter_tensor(const std::string& name) {
+  return name.find(".lora_A.") != std::string::npos || name.find(".lora_B.") != std::string::npos;
+}
+
+}  // namespace
+
+void use_run_dtypes(Session& s) {
+  at::NoGradGuard no_grad;
+  const auto& tr = s.config.trainable;
+  int64_t widened = 0;
+  std::set<const c10::TensorImpl*> masters;
+  for (auto& item : s.model->named_parameters(/*recurse=*/true)) {
+    if (is_adapter_tensor(item.key()) || !trains_in_full(tr, item.key())) continue;
+    if (item.value().scalar_type() != at::kFloat) {
+      // Stored in bf16 (model.dtype bf16, e.g. the 7B config's projector): an fp32 master that
+      // starts from the stored values (the widening is exact).
+      item.value().set_data(item.value().to(at::kFloat));
+      ++widened;
+    }
+    masters.insert(item.value().unsafeGetTensorImpl());
+  }
+  if (widened > 0) log_info("trained in full: {} tensors stored in bf16 held as fp32 masters", widened);
+  if (!s.config.train.bf16) return;
+  // The frozen linears' weights in bf16 (oneDNN's bf16 GEMMs on fp32 activations); every other
+  // frozen tensor — norms, embeddings, biases — in fp32, also when the checkpoint was bf16
+  // (model.dtype bf16), so the activations and the fused kernels stay fp32.
+  std::set<const c10::TensorImpl*> linear_weights;
+  for (const auto& module : s.model->modules(/*include_self=*/false)) {
+    if (auto* linear = module->as<model::LinearImpl>()) linear_weights.insert(linear->weight.unsafeGetTensorImpl());
+  }
+  for (auto& item : s.model->named_parameters(/*recurse=*/true)) {
+    auto& p = item.value();
+    if (is_adapter_tensor(item.key()) || masters.count(p.unsafeGetTensorImpl()) > 0 || !p.is_floating_point()) continue;
+    const auto dtype = linear_weights.count(p.unsafeGetTensorImpl()) > 0 ? at::kBFloat16 : at::kFloat;
+    if (p.scalar_type() != dtype) p.set_data(p.to(dtype));
+  }
+  static std::once_flag told;  // once per process (a bench opens several sessions)
+  if (!native_bf16_gemm()) std::call_once(told, [] {
+    log_info("train.bf16: this CPU has no bf16 GEMM in oneDNN (it needs AVX-512); the bf16 weights are widened "
+             "to fp32 for each product: half the weight memory, fp32's speed, bf16's numbers");
+  });
 }
 
 void select_trainable(Session& s) {
@@ -64,48 +117,14 @@ void select_trainable(Session& s) {
       s.trainable.emplace_back(name, t);
     }
   }
-  const auto& tr = s.config.trainable;
-  int64_t widened = 0;
   for (auto& item : s.model->named_parameters(/*recurse=*/true)) {
-    const auto& n = item.key();
-    if (n.find(".lora_A.") != std::string::npos || n.find(".lora_B.") != std::string::npos) continue;
-    const bool on = (tr.projector && n.rfind("multi_modal_projector.", 0) == 0) ||
-                    (tr.vision_tower && n.rfind("vision_tower.", 0) == 0) ||
-                    (tr.language_model && n.rfind("language_model.", 0) == 0);
-    if (!on) continue;
-    if (item.value().scalar_type() != at::kFloat) {
-      // Stored in bf16 (model.dtype bf16, e.g. the 7B config's projector): it trains as an fp32
-      // master that starts from the stored values (the widening is exact).
-      at::NoGradGuard no_grad;
-      item.value().set_data(item.value().to(at::kFloat));
-      ++widened;
-    }
+    if (is_adapter_tensor(item.key()) || !trains_in_full(s.config.trainable, item.key())) continue;
     item.value().set_requires_grad(true);
-    s.trainable.emplace_back(n, item.value());
-  }
-  if (widened > 0) log_info("trainable: {} tensors stored in bf16 train as fp32 masters", widened);
-  if (s.config.train.bf16) {
-    // The frozen linears' weights in bf16 (oneDNN's bf16 GEMMs on fp32 activations); every other
-    // frozen tensor — norms, embeddings, biases — in fp32, also when the checkpoint was bf16
-    // (model.dtype bf16), so the activations and the fused kernels stay fp32. The trainable
-    // masters are fp32 already (widened above).
-    at::NoGradGuard no_grad;
-    std::set<const c10::TensorImpl*> linear_weights;
-    for (const auto& module : s.model->modules(/*include_self=*/false)) {
-      if (auto* linear = module->as<model::LinearImpl>()) linear_weights.insert(linear->weight.unsafeGetTensorImpl());
-    }
-    for (auto& p : s.model->parameters()) {
-      if (p.requires_grad() || !p.is_floating_point()) continue;
-      const auto dtype = linear_weights.count(p.unsafeGetTensorImpl()) > 0 ? at::kBFloat16 : at::kFloat;
-      if (p.scalar_type() != dtype) p.set_data(p.to(dtype));
-    }
-    static std::once_flag told;  // once per process (a bench opens several sessions)
-    if (!native_bf16_gemm()) std::call_once(told, [] {
-      log_info("train.bf16: this CPU has no bf16 GEMM in oneDNN (it needs AVX-512); the bf16 weights are widened "
-               "to fp32 for each product: half the weight memory, fp32's speed, bf16's numbers");
-    });
+    s.trainable.emplace_back(item.key(), item.value());
   }
 }
+
+void score_on_heap_weights(Session& s) { model::copy_mapped_weights_on_first_use(*s.model->language_model->model->layers); }
 
 void prepare_for_scoring(Session& s) {
   s.model->eval();

@@ -33,11 +33,23 @@ struct Session {
   distributed::ProcessGroup* world = nullptr;
 };
 
-// Builds the model; with `adapter_dir` the adapter is loaded instead of freshly injected.
+// Builds the model in the run's dtypes (use_run_dtypes); with `adapter_dir` the adapter is loaded
+// instead of freshly injected.
 Session open_session(const TrainConfig& config, const std::string& adapter_dir = "");
+
+// The dtypes a run computes in, the same for training and for scoring its checkpoints (open_session
+// applies them): the tensors config.trainable trains in full are fp32 masters (bf16 ones widened,
+// exactly); under train.bf16 every other linear's weight is bf16 (oneDNN's bf16 GEMMs) and every
+// other floating tensor fp32, so the activations stay fp32.
+void use_run_dtypes(Session& session);
 
 // Marks what trains per config.trainable and the adapter; fills session.trainable.
 void select_trainable(Session& session);
+
+// For long scoring sessions (motif eval and serve, the bench's scoring): the decoder layers' frozen
+// weights move from the checkpoint's mapping into the heap at their first product
+// (model::copy_mapped_weights_on_first_use). Call before the first forward.
+void score_on_heap_weights(Session& session);
 
 // For scoring only (motif eval/score/rank, bench score mode): eval mode, adapter dropout off, and
 // the adapter merged into the base weights (W ← W + s·B·A: one GEMM per projection) when they are

@@ -25,6 +25,7 @@
 #include "common/folder_lock.h"
 #include "tests/support/synth_shards.h"
 #include "tests/support/test_support.h"
+#include "train/session.h"
 #include "train/train_config.h"
 #include "train/trainer.h"
 #include "weights/safetensors.h"
@@ -387,6 +388,43 @@ TEST_F(TrainerTest, Bf16FrozenWeightsKeepFp32MastersAndLearn) {
   EXPECT_LT(mean(l, l.size() - 10, l.size()), 0.5 * mean(l, 0, 5));
   auto adapter = weights::SafetensorsFile::open(run + "/adapter/adapter_model.safetensors");
   for (const auto& [name, info] : adapter->tensors()) EXPECT_EQ(info.dtype, "F32") << name;
+}
+
+// A train.bf16 run on a bf16 checkpoint is scored in the dtypes it trained in: open_run (motif
+// eval/score/rank/serve --run) gives every tensor the training session's dtype — the frozen
+// linears bf16, norms and embeddings fp32 (fp32 activations), the trained projector an fp32 master
+// holding the saved values bit for bit (not rounded into the checkpoint's bf16).
+TEST_F(TrainerTest, ABf16RunIsScoredInTheDtypesItTrainedIn) {
+  const auto run = dir + "/bf16-weights";
+  std::string log;
+  ASSERT_EQ(test::run_command(train_command(run, "--set model.dtype=bf16 --set train.bf16=true --set train.max_steps=3 "
+                                                 "--set checkpoint.every_steps=0"),
+                              &log),
+            0)
+      << log;
+  auto training = open_session(load_train_config(run + "/config.yaml"));
+  select_trainable(training);
+  auto scoring = open_run(run);
+  auto trained_params = training.model->named_parameters(/*recurse=*/true);
+  int64_t bf16_linears = 0;
+  for (const auto& item : scoring.model->named_parameters(/*recurse=*/true)) {
+    const auto* trained = trained_params.find(item.key());
+    ASSERT_NE(trained, nullptr) << item.key();
+    EXPECT_EQ(item.value().scalar_type(), trained->scalar_type()) << item.key();
+    bf16_linears += item.value().scalar_type() == at::kBFloat16;
+  }
+  EXPECT_GT(bf16_linears, 0) << "train.bf16 keeps the frozen linears in bf16";
+  auto saved = weights::SafetensorsFile::open(run + "/trainable.safetensors");
+  auto params = scoring.model->named_parameters(/*recurse=*/true);
+  int64_t projector = 0;
+  for (const auto& [name, info] : saved->tensors()) {
+    if (name.rfind("multi_modal_projector.", 0) != 0) continue;
+    ASSERT_EQ(info.dtype, "F32") << name;
+    EXPECT_EQ(params[name].scalar_type(), at::kFloat) << name;
+    EXPECT_TRUE(at::equal(params[name], saved->tensor(name))) << name << ": the trained values, unrounded";
+    ++projector;
+  }
+  EXPECT_GT(projector, 0) << "the run trained the projector";
 }
 
 }  // namespace

@@ -52,8 +52,13 @@ TEST(MappedPages, PackingMappedWeightsHandsTheirPagesBack) {
     linears.push_back(lin.get());
   }
   const auto x = at::randn({4, 2048});
-  std::vector<at::Tensor> expected;
-  for (auto* l : linears) expected.push_back(l->forward(x));
+  std::vector<at::Tensor> expected;  // the same products on heap copies (the mapped weights stay unread)
+  for (const auto& [name, value] : tensors) {
+    model::Linear heap(2048, 1024, false, at::TensorOptions().dtype(at::kFloat));
+    heap->weight.requires_grad_(false);
+    heap->weight.set_data(value);
+    expected.push_back(heap->forward(x));
+  }
   const int64_t before = rss_file_kib();
   const auto out = model::shared_input_linears(linears, x);
   EXPECT_LT(rss_file_kib(), before - 20 * 1024) << "the packed weights' 24 MiB of mapped pages should be handed back";
@@ -62,6 +67,52 @@ TEST(MappedPages, PackingMappedWeightsHandsTheirPagesBack) {
     EXPECT_TRUE(at::equal(linears[i]->weight, tensors[i].second)) << tensors[i].first << ": values kept";
     EXPECT_TRUE(at::allclose(out[i], expected[i], 1e-5, 1e-5)) << tensors[i].first;
   }
+}
+
+// In a long scoring session (copy_mapped_weights_on_first_use) a frozen Linear's first inference product
+// copies a mapped weight into the heap (huge pages) and hands the mapping's pages back; a trainable
+// weight stays the checkpoint's view, and so does every weight outside such a session.
+TEST(MappedPages, AFrozenLinearMovesItsMappedWeightToTheHeap) {
+  if (!onednn_sgemm_loaded()) GTEST_SKIP() << "the copy is made on the oneDNN product's path";
+  const auto path = test::temp_dir("mapped_pages") + "/o.safetensors";
+  const auto frozen_value = at::randn({2048, 2048});  // 16 MiB
+  const auto trained_value = at::randn({256, 2048});
+  write_safetensors(path, {{"frozen", frozen_value}, {"trained", trained_value}});
+  auto file = SafetensorsFile::open(path);
+  model::Linear frozen(2048, 2048, false, at::TensorOptions().dtype(at::kFloat));
+  model::Linear trained(2048, 256, false, at::TensorOptions().dtype(at::kFloat));
+  {
+    at::NoGradGuard no_grad;
+    frozen->weight.set_data(file->tensor("frozen"));
+    trained->weight.set_data(file->tensor("trained"));
+  }
+  frozen->weight.requires_grad_(false);
+  trained->weight.requires_grad_(true);
+  ASSERT_TRUE(in_file_mapping(frozen->weight.data_ptr(), frozen->weight.nbytes()));
+  ASSERT_TRUE(in_file_mapping(trained->weight.data_ptr(), trained->weight.nbytes()));
+  ASSERT_TRUE(at::equal(frozen->weight, frozen_value));  // every page of the mapping touched
+  const auto x = at::randn({4, 2048});
+  const auto expected = at::matmul(x, frozen_value.t());
+  at::Tensor y;
+  {
+    at::NoGradGuard no_grad;
+    EXPECT_TRUE(at::allclose(frozen->forward(x), expected, 1e-4, 1e-4));
+  }
+  EXPECT_TRUE(in_file_mapping(frozen->weight.data_ptr(), frozen->weight.nbytes())) << "off by default: still a view";
+  const int64_t before = rss_file_kib();
+  model::copy_mapped_weights_on_first_use(*frozen);
+  model::copy_mapped_weights_on_first_use(*trained);
+  {
+    at::NoGradGuard no_grad;
+    y = frozen->forward(x);
+    trained->forward(x);
+  }
+
+  EXPECT_FALSE(in_file_mapping(frozen->weight.data_ptr(), frozen->weight.nbytes())) << "a heap copy now";
+  EXPECT_LT(rss_file_kib(), before - 12 * 1024) << "the weight's 16 MiB of mapped pages should be handed back";
+  EXPECT_TRUE(at::equal(frozen->weight, frozen_value)) << "values kept";
+  EXPECT_TRUE(at::allclose(y, expected, 1e-4, 1e-4));
+  EXPECT_TRUE(in_file_mapping(trained->weight.data_ptr(), trained->weight.nbytes())) << "a trainable weight stays a view";
 }
 
 TEST(MappedPages, AWrittenPageIsNeverDiscarded) {
@@ -88,10 +139,13 @@ TEST(MappedPages, MemoryThatIsNoFileMappingIsLeftAlone) {
     const auto a = file->tensor("a");
     mapped = a.data_ptr();
     bytes = a.nbytes();
+    EXPECT_TRUE(in_file_mapping(mapped, bytes));
     EXPECT_TRUE(drop_mapped_pages(mapped, bytes));
     // A range running past the mapping's end is not the mapping's.
     EXPECT_FALSE(drop_mapped_pages(mapped, bytes + (64 << 20)));
+    EXPECT_FALSE(in_file_mapping(mapped, bytes + (64 << 20)));
   }
+  EXPECT_FALSE(in_file_mapping(heap.data_ptr(), heap.nbytes()));
   EXPECT_FALSE(drop_mapped_pages(mapped, bytes)) << "an unmapped file's range is forgotten";
 }
 
