@@ -254,6 +254,9 @@ void launch(const LaunchOptions& o) {
   std::chrono::steady_clock::time_point kill_at;
   size_t running = workers.size();
   while (running > 0) {
+    // The workers that ended since the last look. When several failed in that time, a rank killed
+    // by a signal is the cause to report: the others' errors are usually their lost peer.
+    const Worker* failure = nullptr;
     for (auto& w : workers) {
       if (w.status) continue;
       int status = 0;
@@ -262,17 +265,19 @@ void launch(const LaunchOptions& o) {
       w.status = status;
       g_workers[w.local_rank].store(-1);
       --running;
-      if (failed(status) && first_failure == nullptr) {
-        first_failure = &w;
-        if (g_forwarded_signal.load() == 0) {
-          log_warn("launch: rank {} (pid {}) {}; stopping the other ranks", w.rank, w.pid, describe_status(status));
-        }
-        for (auto& other : workers) {
-          if (!other.status) ::kill(other.pid, SIGTERM);
-        }
-        stopping = true;
-        kill_at = std::chrono::steady_clock::now() + o.grace;
+      if (failed(status) && (failure == nullptr || (WIFSIGNALED(status) && !WIFSIGNALED(*failure->status)))) failure = &w;
+    }
+    if (failure != nullptr && first_failure == nullptr) {
+      first_failure = failure;
+      if (g_forwarded_signal.load() == 0) {
+        log_warn("launch: rank {} (pid {}) {}; stopping the other ranks", failure->rank, failure->pid,
+                 describe_status(*failure->status));
       }
+      for (auto& other : workers) {
+        if (!other.status) ::kill(other.pid, SIGTERM);
+      }
+      stopping = true;
+      kill_at = std::chrono::steady_clock::now() + o.grace;
     }
     if (stopping && std::chrono::steady_clock::now() >= kill_at) {
       for (auto& w : workers) {

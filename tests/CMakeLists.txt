@@ -79,7 +79,7 @@ motif_test(configs_tests
   DEPS motif_sweep motif_bench)
 
 motif_test(distributed_tests
-  SRCS distributed/data_parallel_test.cpp
+  SRCS distributed/data_parallel_test.cpp distributed/launcher_test.cpp
   DEPS motif_distributed motif_weights nlohmann_json::nlohmann_json)
 
 motif_test(cli_tests
