@@ -11,15 +11,14 @@ namespace motif::model {
 namespace {
 
 // A weight that is a view of a checkpoint's mapping becomes a heap copy, and the mapping's pages
-// are handed back (the resident set does not grow). Returns whether it copied.
-bool copy_mapped_weight_to_heap(at::Tensor& weight) {
-  if (!in_file_mapping(weight.data_ptr(), weight.nbytes()) || !weight.is_contiguous()) return false;
+// are handed back (the resident set does not grow); any other weight is left as it is.
+void copy_mapped_weight_to_heap(at::Tensor& weight) {
+  if (!in_file_mapping(weight.data_ptr(), weight.nbytes()) || !weight.is_contiguous()) return;
   c10::InferenceMode normal_tensors(false);  // parameters must not become inference tensors
   at::NoGradGuard no_grad;
   auto copy = weight.clone();
   drop_mapped_pages(weight.data_ptr(), weight.nbytes());
   weight.set_data(copy);
-  return true;
 }
 
 }  // namespace

@@ -75,7 +75,6 @@ void use_run_dtypes(Session& s) {
   at::NoGradGuard no_grad;
   const auto& tr = s.config.trainable;
   int64_t widened = 0;
-  std::set<const c10::TensorImpl*> masters;
   for (auto& item : s.model->named_parameters(/*recurse=*/true)) {
     if (is_adapter_tensor(item.key()) || !trains_in_full(tr, item.key())) continue;
     if (item.value().scalar_type() != at::kFloat) {
@@ -84,7 +83,6 @@ void use_run_dtypes(Session& s) {
       item.value().set_data(item.value().to(at::kFloat));
       ++widened;
     }
-    masters.insert(item.value().unsafeGetTensorImpl());
   }
   if (widened > 0) log_info("trained in full: {} tensors stored in bf16 held as fp32 masters", widened);
   if (!s.config.train.bf16) return;
@@ -97,7 +95,7 @@ void use_run_dtypes(Session& s) {
   }
   for (auto& item : s.model->named_parameters(/*recurse=*/true)) {
     auto& p = item.value();
-    if (is_adapter_tensor(item.key()) || masters.count(p.unsafeGetTensorImpl()) > 0 || !p.is_floating_point()) continue;
+    if (is_adapter_tensor(item.key()) || trains_in_full(tr, item.key()) || !p.is_floating_point()) continue;
     const auto dtype = linear_weights.count(p.unsafeGetTensorImpl()) > 0 ? at::kBFloat16 : at::kFloat;
     if (p.scalar_type() != dtype) p.set_data(p.to(dtype));
   }
