@@ -186,7 +186,7 @@ struct StepProbe {
 class VariantRunner {
  public:
   VariantRunner(const BenchConfig& bench_config, const BenchOptions& opt, const std::string& mode, bool share,
-                KernelSet kernels = KernelSet::all_fused(), bool batch_invariant = false)
+                KernelSet kernels = KernelSet::all_fused(), bool batch_invariant = false, bool bf16_lora = false)
       : train_(mode == "train"),
         kernels_(kernels),
         batch_invariant_(batch_invariant),
@@ -205,6 +205,7 @@ class VariantRunner {
     } else {
       train::prepare_for_scoring(session_);  // as motif eval/score/rank: LoRA merged into fp32 weights
       train::score_on_heap_weights(session_);  // as motif eval and serve
+      if (bf16_lora) train::score_with_bf16_lora(session_, "bench --lora-dtype bf16");
     }
     const auto policy = opt.shards.empty() ? data::FeatureCachePolicy{}
                                            : train::feature_cache_policy(model, data::FeatureCacheUse::kAuto);
@@ -216,6 +217,7 @@ class VariantRunner {
     r.layout = group_ == 0 ? "plain" : (share ? "shared-prefix" : "unshared groups");
     r.kernels = kernels.label();
     if (batch_invariant) r.kernels = (r.kernels == "fused" ? "" : r.kernels + ", ") + "batch-invariant products";
+    if (bf16_lora) r.kernels = (r.kernels == "fused" ? "" : r.kernels + ", ") + "bf16 LoRA branch";
     r.precision = config.train.bf16 ? "bf16" : "fp32";
     r.images_per_step = maker_->images();
     r.prompts_per_step = maker_->rows();
@@ -384,6 +386,22 @@ std::vector<BenchResult> run_bench(const BenchConfig& bench_config, const BenchO
   std::vector<KernelSet> kernel_sets{KernelSet::all_fused()};
   if (opt.with_reference_kernels) kernel_sets.push_back(KernelSet::all_reference());
   for (const auto& name : opt.without_kernels) kernel_sets.push_back(KernelSet::without(kernel_from_name(name)));
+  // The variants (mode, sharing, LoRA branch) too.
+  struct Variant {
+    std::string mode;
+    bool share, bf16_lora;
+  };
+  std::vector<Variant> variants;
+  for (const auto& mode : modes) {
+    for (const auto& lora : opt.lora_dtypes) {
+      MOTIF_CHECK(lora == "f32" || lora == "bf16", "bench --lora-dtype: expected f32, bf16 or f32,bf16; got {}", lora);
+      const bool bf16_lora = lora == "bf16";
+      if (bf16_lora && mode == "train") continue;  // training computes the fp32 branch
+      variants.push_back({mode, opt.share, bf16_lora});
+      if (opt.with_unshared && opt.share) variants.push_back({mode, false, bf16_lora});
+    }
+  }
+  MOTIF_CHECK(!variants.empty(), "bench: --lora-dtype bf16 applies to score variants only (--mode {})", opt.mode);
   configure_threads(static_cast<int>(config.train.threads), config.train.bf16);  // as the sessions will
   log_info("bench: measuring the GEMM peak (fp32, bf16) on {} threads", configured_threads());
   const auto fp32_peak = measure_gemm_peak(at::kFloat, b.peak_seconds);
@@ -397,16 +415,11 @@ std::vector<BenchResult> run_bench(const BenchConfig& bench_config, const BenchO
     deviation = measure_bf16_deviation(bench_config, opt);
   }
   std::vector<std::unique_ptr<VariantRunner>> runners;
-  std::vector<std::pair<std::string, bool>> variants;  // (mode, share)
-  for (const auto& mode : modes) {
-    variants.emplace_back(mode, opt.share);
-    if (opt.with_unshared && opt.share) variants.emplace_back(mode, false);
-  }
   for (const bool invariant : {false, true}) {
     if (invariant && !opt.with_batch_invariant) break;
     for (const auto& k : kernel_sets) {
-      for (const auto& [mode, share] : variants) {
-        runners.push_back(std::make_unique<VariantRunner>(bench_config, opt, mode, share, k, invariant));
+      for (const auto& v : variants) {
+        runners.push_back(std::make_unique<VariantRunner>(bench_config, opt, v.mode, v.share, k, invariant, v.bf16_lora));
       }
     }
   }

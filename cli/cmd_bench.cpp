@@ -1,6 +1,7 @@
 // motif bench --config FILE [--mode train|score|train,score] [--with-unshared] [--with-reference-kernels]
 //             [--without-kernel NAME ...] [--group K]
 //             [--no-share] [--steps N] [--shards DIR] [--profile] [--no-bf16-deviation]
+//             [--lora-dtype f32|bf16|f32,bf16]
 //             [--set k=v ...]
 // Times training or scoring steps at a bench config's shapes against this run's GEMM peak.
 #include <cstdio>
@@ -48,6 +49,10 @@ Action register_bench(CLI::App& app) {
                 "batching costs)");
   cmd->add_flag("!--no-bf16-deviation", a->options.bf16_deviation,
                 "with train.bf16, skip the fp32 step on the same weights (it needs an fp32 copy of the model)");
+  cmd->add_option("--lora-dtype", a->options.lora_dtypes,
+                  "scoring's LoRA branch: f32 (default), bf16 (motif score --lora-dtype bf16), or f32,bf16: every "
+                  "score variant with each, interleaved")
+      ->delimiter(',');
   cmd->add_option("--set", a->sets, "override a key: --set train.bf16=true (repeatable)");
   return [a] {
     const auto config = bench::load_bench_config(a->config, a->sets);

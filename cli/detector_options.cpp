@@ -20,6 +20,11 @@ std::shared_ptr<DetectorOptions> add_detector_options(CLI::App* cmd) {
   cmd->add_option("--dtype", o->dtype,
                   "with --model: frozen weights in memory, f32 (default) or bf16 (as a train.bf16 run scores; "
                   "what a 7B model needs on 24 GB)");
+  cmd->add_option("--lora-dtype", o->lora_dtype,
+                  "f32 (default: the numbers training computed) or bf16: on bf16 frozen weights, the LoRA branch's "
+                  "products on the bf16 GEMM too (A, B rounded once); faster, scores move by bf16 rounding "
+                  "(docs/evaluation.md#bf16-lora-branch)")
+      ->check(CLI::IsMember({"f32", "bf16"}));
   cmd->add_flag("--batch-invariant", o->batch_invariant,
                 "every product in fixed tiles of rows, on one thread each: a prompt gets the same bits beside any "
                 "other prompts of its shape, so motif serve --batch-rows answers as motif score --batch-invariant "
@@ -27,11 +32,20 @@ std::shared_ptr<DetectorOptions> add_detector_options(CLI::App* cmd) {
   return o;
 }
 
+namespace {
+
+void prepare(train::Session& s, const DetectorOptions& o) {
+  train::prepare_for_scoring(s);
+  if (o.lora_dtype == "bf16") train::score_with_bf16_lora(s, "--lora-dtype bf16");
+}
+
+}  // namespace
+
 train::Session open_detector(const DetectorOptions& o) {
   set_batch_invariant_products(o.batch_invariant);
   if (!o.run.empty()) {
     auto s = train::open_run(o.run, o.best);
-    train::prepare_for_scoring(s);
+    prepare(s, o);
     return s;
   }
   if (o.model.empty()) throw ConfigError("give --run RUN, or --model M with --adapter A");
@@ -48,7 +62,7 @@ train::Session open_detector(const DetectorOptions& o) {
   c.lora.enabled = false;
   c.validate();
   auto s = train::open_session(c, o.adapter);
-  train::prepare_for_scoring(s);
+  prepare(s, o);
   return s;
 }
 

@@ -14,6 +14,7 @@ namespace motif::cli {
 struct DetectorOptions {
   std::string run, model, adapter, config, tokenizer = "checkpoints/llama-tokenizer/tokenizer.model";
   std::string system_prompt = "curious_user", question = "motif", dtype = "f32";
+  std::string lora_dtype = "f32";  // bf16: the LoRA branch on the bf16 GEMM (train::score_with_bf16_lora)
   bool best = false;
   bool batch_invariant = false;  // products as fixed row tiles (kernels/batch_invariant.h)
 };

@@ -33,6 +33,10 @@ void Adapter::set_training(bool on) {
   for (auto& l : layers_) l.delta->set_training(on);
 }
 
+void Adapter::round_factors_to_bf16() {
+  for (auto& l : layers_) l.delta->round_factors_to_bf16();
+}
+
 // A layer is merged exactly when its Linear no longer runs the delta.
 bool Adapter::merged() const {
   return !layers_.empty() && !layers_.front().base->delta();

@@ -45,6 +45,8 @@ class Adapter {
   std::vector<at::Tensor> parameters() const;
   // Dropout on/off for every LoRA branch (model->train()/eval() also reach them).
   void set_training(bool on);
+  // Every branch's A and B rounded to bf16 (LoraDelta::round_factors_to_bf16): scoring only.
+  void round_factors_to_bf16();
 
   // W ← W + scaling·B·A (fp32, cast to W's dtype); merged layers skip the delta. Idempotent.
   void merge();

@@ -16,6 +16,14 @@ namespace {
 using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
 
+// What the bf16 GEMM (kernels/blas_gemm.h) multiplies when `factor` is bf16: the fp32 operand
+// rounded to bf16, both widened to fp32 exactly (a product of two bf16 values is exact in fp32).
+at::Tensor as_multiplied(const at::Tensor& x, const at::Tensor& factor) {
+  return factor.scalar_type() == at::kBFloat16 ? x.to(at::kBFloat16).to(at::kFloat) : x;
+}
+
+at::Tensor widened(const at::Tensor& factor) { return factor.to(at::kFloat); }
+
 // y [N, out] += s · (x [N, in] · Aᵀ) · Bᵀ in place, every GEMM skinny (one side is r): on one
 // OpenBLAS thread, or on oneDNN (kernels/fp32_gemm.h). Backward is autograd's own mm/addmm backward for these layouts (torch 1.13
 // mm_mat1_backward / mm_mat2_backward: A and B enter transposed, so their gradients are computed
@@ -83,7 +91,10 @@ at::Tensor LoraDelta::branch_input(const at::Tensor& x) const {
 }
 
 at::Tensor LoraDelta::forward(const at::Tensor& x) {
-  auto y = at::linear(at::linear(branch_input(x), a_->weight), b_->weight) * scaling_;  // [..., r] -> [..., out]
+  const auto& a = a_->weight;
+  const auto& b = b_->weight;
+  const auto t = at::linear(as_multiplied(branch_input(x), a), widened(a));  // [..., r]
+  auto y = at::linear(as_multiplied(t, b), widened(b)) * scaling_;          // [..., out]
   return y.to(x.scalar_type());
 }
 
@@ -101,7 +112,16 @@ std::optional<model::LowRankFactors> LoraDelta::low_rank() const {
 }
 
 at::Tensor LoraDelta::delta_weight() const {
-  return at::matmul(b_->weight.detach(), a_->weight.detach()) * scaling_;  // [out, r]·[r, in]
+  return at::matmul(widened(b_->weight.detach()), widened(a_->weight.detach())) * scaling_;  // [out, r]·[r, in]
+}
+
+void LoraDelta::round_factors_to_bf16() {
+  c10::InferenceMode normal_tensors(false);  // parameters must not become inference tensors
+  at::NoGradGuard no_grad;
+  for (auto* w : {&a_->weight, &b_->weight}) {
+    w->set_data(w->detach().to(at::kBFloat16));
+    w->set_requires_grad(false);
+  }
 }
 
 }  // namespace motif::lora

@@ -5,6 +5,11 @@
 // (the lora_A module's is_training()), only on the branch input; the mask is kernels/dropout.h's
 // counter-based one (a key drawn from ATen's generator per call), not at::dropout's Bernoulli
 // stream, so masks differ from PyTorch's draw for draw while the distribution is the same.
+//
+// For scoring only, round_factors_to_bf16() replaces A and B by their bf16 roundings: the branch's
+// two products then run on the bf16 GEMM as the frozen bf16 weights' do (the fp32 input rounded to
+// bf16 at each product, products and sums in fp32, the result fp32), not the numbers training
+// computed (docs/evaluation.md#bf16-lora-branch).
 #pragma once
 
 #include <cstdint>
@@ -39,6 +44,10 @@ class LoraDelta : public model::LinearDelta {
   std::optional<model::LowRankFactors> low_rank() const override;
   // scaling · B·A [out, in] in fp32 (what merge adds to W).
   at::Tensor delta_weight() const;
+  // A and B become their bf16 roundings (round to nearest even), frozen (no gradient); the fp32
+  // masters are freed. For scoring sessions: a rounded branch cannot train or be saved as trained.
+  void round_factors_to_bf16();
+  bool factors_in_bf16() const { return a_->weight.scalar_type() == at::kBFloat16; }
 
   const at::Tensor& lora_A() const { return a_->weight; }
 

@@ -6,18 +6,20 @@
 #   (the frozen tower once per image) → train 2 steps of one demo group with the MotIF recipe, uninterrupted → the same
 #   run killed with SIGKILL during step 2 and resumed → the two adapters byte-identical → score one
 #   demo's 11 descriptions → merge (bf16) → score with the merged checkpoint, P(1) within the
-#   tolerance of the unmerged scores → bench train,score at full size (GFLOP/s, % of the GEMM peak).
+#   tolerance of the unmerged scores → score again with the opt-in bf16 LoRA branch (--lora-dtype
+#   bf16), P(1) within the same tolerance → bench train,score at full size (GFLOP/s, % of the GEMM peak).
 # Prints one table and writes it to DIR/drill.md. Not part of CI: at 7B it needs ~40 GB of disk and
 # about an hour on 2 cores.
 # Usage: scripts/drill_7b.sh [DIR]                  (default drill-7b/)
 #   MOTIF_DRILL_CONFIG   model config (default configs/llava-1.5-7b.yaml; `tiny` checks the script)
 #   MOTIF_DRILL_TOKENIZER tokenizer.model (default the real LLaMA one, checkpoints/llama-tokenizer)
-#   MOTIF_DRILL_TOLERANCE |ΔP(1)| allowed between merged and unmerged scores (default 0.02)
+#   MOTIF_DRILL_TOLERANCE |ΔP(1)| allowed between merged and unmerged scores, and between the bf16
+#                        and fp32 LoRA branch (default 0.02)
 #   MOTIF_DRILL_IMAGE_SIZE side of the rendered demos (default 336)
 #   MOTIF_DRILL_KILL     timed (default) or step (see the kill below)
 #   MOTIF_DRILL_BENCH    0 skips the bench phase
 #   MOTIF_DRILL_FROM     start at this phase of an earlier drill in DIR (init inspect convert data
-#                        features train kill resume score merge score-merged bench), keeping its
+#                        features train kill resume score score-bf16-lora merge score-merged bench), keeping its
 #                        earlier rows
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -39,7 +41,7 @@ M="$ROOT/build/cli/motif"
 mkdir -p "$DIR"
 LOG="$DIR/drill.log"
 ROWS="$DIR/.rows"  # one table row per phase run, kept for a later MOTIF_DRILL_FROM
-PHASES=(init inspect convert data features train kill resume score merge score-merged bench)
+PHASES=(init inspect convert data features train kill resume score score-bf16-lora merge score-merged bench)
 FROM=${MOTIF_DRILL_FROM:-init}
 printf '%s\n' "${PHASES[@]}" | grep -q -x -F "$FROM" || {
   echo "drill: MOTIF_DRILL_FROM=$FROM is not a phase (${PHASES[*]})" >&2; exit 2; }
@@ -138,6 +140,11 @@ if due score; then
   phase score "score 11" "$M" score --run "$DIR/run" --demo "$DEMO" --task "$TASK" "${MOTION_ARGS[@]}"
   scores "$DIR/scores_adapter.txt"
 fi
+if due score-bf16-lora; then
+  phase score-bf16-lora "score 11, bf16 LoRA branch" "$M" score --run "$DIR/run" --demo "$DEMO" --task "$TASK" \
+    "${MOTION_ARGS[@]}" --lora-dtype bf16
+  scores "$DIR/scores_bf16_lora.txt"
+fi
 due merge && phase merge merge "$M" merge --model "$DIR/ckpt" --adapter "$DIR/run/adapter" --out "$DIR/merged" \
   --dtype bf16 --force
 if due score-merged; then
@@ -146,17 +153,21 @@ if due score-merged; then
     --dtype bf16
   scores "$DIR/scores_merged.txt"
 fi
-# max_difference COLUMN: the largest |unmerged − merged| of that column (1 P(1), 2 logit difference).
+# max_difference FILE COLUMN: the largest |unmerged − FILE's| of that column (1 P(1), 2 logit difference).
 max_difference() {
-  paste -d' ' "$DIR/scores_adapter.txt" "$DIR/scores_merged.txt" |
-    awk -v c="$1" '{d = $c - $(c + 2); if (d < 0) d = -d; if (d > m) m = d} END {printf "%.4f", m}'
+  paste -d' ' "$DIR/scores_adapter.txt" "$1" |
+    awk -v c="$2" '{d = $c - $(c + 2); if (d < 0) d = -d; if (d > m) m = d} END {printf "%.4f", m}'
 }
-MAX_DIFF=$(max_difference 1)
-MAX_LOGIT_DIFF=$(max_difference 2)
+MAX_DIFF=$(max_difference "$DIR/scores_merged.txt" 1)
+MAX_LOGIT_DIFF=$(max_difference "$DIR/scores_merged.txt" 2)
+BF16_LORA_DIFF=$(max_difference "$DIR/scores_bf16_lora.txt" 1)
+BF16_LORA_LOGIT_DIFF=$(max_difference "$DIR/scores_bf16_lora.txt" 2)
 # The logit difference is reported, not bounded: a bf16 merge rounds W + scaling·B·A once, and an
 # update below half a bf16 step of W (two steps of training) is rounded away (docs/drill-7b.md).
 echo "drill: merged vs unmerged: max |ΔP(1)| $MAX_DIFF (tolerance $TOLERANCE), max |Δ logit difference| \
 $MAX_LOGIT_DIFF" | tee -a "$LOG" >&2
+echo "drill: bf16 vs fp32 LoRA branch: max |ΔP(1)| $BF16_LORA_DIFF, max |Δ logit difference| $BF16_LORA_LOGIT_DIFF" |
+  tee -a "$LOG" >&2
 
 # Speed at the full shape, on the drill's own checkpoint (mapped bf16): one run per mode, so each
 # holds one model; the fp32 deviation step is skipped (an fp32 copy of 7B does not fit).
@@ -182,7 +193,10 @@ fi
   # The bench's speed lines: GFLOP/s and % of the GEMM peak measured in the same run.
   if [ -f "$DIR/bench.txt" ]; then grep -E 'peak|achieved|samples/s|^motif bench' "$DIR/bench.txt" | sed 's/^/    /'; echo; fi
   echo "resume after SIGKILL in step 2: adapter byte-identical; merged vs unmerged: max |ΔP(1)| $MAX_DIFF" \
-    "(tolerance $TOLERANCE), max |Δ logit difference| $MAX_LOGIT_DIFF"
+    "(tolerance $TOLERANCE), max |Δ logit difference| $MAX_LOGIT_DIFF; bf16 vs fp32 LoRA branch: max |ΔP(1)|" \
+    "$BF16_LORA_DIFF, max |Δ logit difference| $BF16_LORA_LOGIT_DIFF"
 } | tee "$DIR/drill.md"
 awk -v d="$MAX_DIFF" -v t="$TOLERANCE" 'BEGIN {exit !(d <= t)}' ||
   { echo "drill: merged scores outside the tolerance" >&2; exit 1; }
+awk -v d="$BF16_LORA_DIFF" -v t="$TOLERANCE" 'BEGIN {exit !(d <= t)}' ||
+  { echo "drill: bf16 LoRA branch scores outside the tolerance" >&2; exit 1; }

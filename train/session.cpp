@@ -134,6 +134,17 @@ void prepare_for_scoring(Session& s) {
   s.adapter->merge();
 }
 
+void score_with_bf16_lora(Session& s, const std::string& where) {
+  if (!s.adapter || s.adapter->layers().empty()) {
+    throw ConfigError(fmt::format("{}: this detector has no LoRA adapter", where));
+  }
+  if (s.adapter->merged()) {
+    throw ConfigError(fmt::format("{}: the frozen weights are fp32, so the adapter is merged into them (exact); "
+                                  "a bf16 branch is for bf16 weights (a train.bf16 run, or --dtype bf16)", where));
+  }
+  s.adapter->round_factors_to_bf16();
+}
+
 }  // namespace motif::train
 
 namespace motif::train {

@@ -56,6 +56,13 @@ void score_on_heap_weights(Session& session);
 // fp32 — merging into bf16 weights would round the adapter's small update away.
 void prepare_for_scoring(Session& session);
 
+// For scoring only, opt in (`--lora-dtype bf16`), after prepare_for_scoring: the adapter's A and B
+// rounded to bf16, so that the LoRA branch's products run on the bf16 GEMM like the frozen bf16
+// weights' (lora::LoraDelta::round_factors_to_bf16). Scores move by bf16 rounding of the branch
+// (docs/evaluation.md#bf16-lora-branch). ConfigError naming `where` unless the session has an
+// unmerged adapter on bf16 frozen weights (fp32 weights carry the adapter merged, exactly).
+void score_with_bf16_lora(Session& session, const std::string& where);
+
 }  // namespace motif::train
 
 namespace motif::train {

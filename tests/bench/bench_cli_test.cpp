@@ -261,6 +261,28 @@ TEST(BenchCli, DataParallelTrainingReportsTheAllReduce) {
   EXPECT_NEAR(std::stod(achieved[2]), 100 * std::stod(achieved[1]) / std::stod(peak[1]), 0.2) << out;
 }
 
+// Scoring with the bf16 LoRA branch beside the fp32 one (train.bf16: the branch only differs on bf16
+// frozen weights): same FLOPs, its own row; training variants keep the fp32 branch; fp32 weights
+// (the adapter merged) and unknown names are clear errors before any step.
+TEST(BenchCli, Bf16LoraBranchRunsBesideTheFp32One) {
+  const auto r = bench("--mode train,score --lora-dtype f32,bf16 --steps 1 --set bench.warmup=0 --set train.bf16=true "
+                       "--no-bf16-deviation");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("| score shared-prefix | "));
+  EXPECT_THAT(r.out, HasSubstr("| score shared-prefix (bf16 LoRA branch) | "));
+  EXPECT_THAT(r.out, HasSubstr("| bf16 | bf16 LoRA branch | "));
+  EXPECT_THAT(r.out, Not(HasSubstr("| train shared-prefix (bf16 LoRA branch) | ")));
+  const auto fp32 = bench("--mode score --lora-dtype bf16 --steps 1 --set bench.warmup=0");
+  EXPECT_NE(fp32.code, 0);
+  EXPECT_THAT(fp32.err, HasSubstr("merged"));
+  const auto train_only = bench("--mode train --lora-dtype bf16 --steps 1 --set train.bf16=true");
+  EXPECT_NE(train_only.code, 0);
+  EXPECT_THAT(train_only.err, HasSubstr("score variants only"));
+  const auto bad = bench("--mode score --lora-dtype f16 --steps 1");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_THAT(bad.err, HasSubstr("--lora-dtype"));
+}
+
 TEST(BenchCli, UnknownModeIsAClearError) {
   const auto r = bench("--mode train,fly --steps 1");
   EXPECT_NE(r.code, 0);

@@ -32,6 +32,10 @@ const char* kMotion = "move up and down 3 times";
 // bf16 frozen weights against f32 on hf-tiny: logit differences near 1 moved by up to 0.025 (3 steps
 // of bf16 at that size, 2^-7 each) when measured; twice that is allowed.
 constexpr double kBf16LogitTolerance = 0.05;
+// The bf16 LoRA branch against the fp32 one, both on bf16 frozen weights, hf-tiny with its PEFT
+// adapter: logit differences near 1 moved by up to 0.0072 over 6 synthetic demos × 3 motions when
+// measured; twice that is allowed.
+constexpr double kBf16BranchLogitTolerance = 0.015;
 
 struct Result {
   int code = 0;
@@ -150,6 +154,31 @@ TEST_F(DetectorCli, ScorePrintsOneRowPerMotionAndJsonMatchesScoreBatch) {
   const auto bad = run(score_demo(w.demos[0], motion_args + " --dtype f16"));
   EXPECT_NE(bad.code, 0);
   EXPECT_THAT(bad.err, HasSubstr("--dtype"));
+}
+
+// --lora-dtype bf16 (opt-in, for speed at 7B): on bf16 frozen weights the LoRA branch runs on the
+// bf16 GEMM too — scores move by the branch's rounding only, not the bits of the fp32 branch.
+// Refused where it means nothing: fp32 weights carry the adapter merged (exact).
+TEST_F(DetectorCli, Bf16LoraBranchMovesScoresByItsRoundingOnly) {
+  const auto motions = fmt::format(" --motion \"{}\" --motion \"move to the left\" --json --dtype bf16", kMotion);
+  const auto f32_branch = parse_json(run(score_demo(w.demos[0], motions)));
+  const auto bf16_branch = parse_json(run(score_demo(w.demos[0], motions + " --lora-dtype bf16")));
+  ASSERT_EQ(bf16_branch.at("results").size(), 2u);
+  bool any_different = false;
+  for (size_t i = 0; i < 2; ++i) {
+    const double f32 = f32_branch["results"][i]["logit_diff"].get<double>();
+    const double bf16 = bf16_branch["results"][i]["logit_diff"].get<double>();
+    EXPECT_NEAR(bf16, f32, kBf16BranchLogitTolerance) << i;
+    any_different |= bf16 != f32;
+  }
+  EXPECT_TRUE(any_different) << "--lora-dtype bf16 did not reach the branch";
+  const auto merged = run(score_demo(w.demos[0], fmt::format("--motion \"{}\" --lora-dtype bf16", kMotion)));
+  EXPECT_NE(merged.code, 0);
+  EXPECT_THAT(merged.err, HasSubstr("--lora-dtype bf16"));
+  EXPECT_THAT(merged.err, HasSubstr("merged"));
+  const auto bad = run(score_demo(w.demos[0], fmt::format("--motion \"{}\" --dtype bf16 --lora-dtype f16", kMotion)));
+  EXPECT_NE(bad.code, 0);
+  EXPECT_THAT(bad.err, HasSubstr("--lora-dtype"));
 }
 
 TEST_F(DetectorCli, ImageOfTheRenderedDemoScoresLikeTheDemo) {
