@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "common/error.h"
+#include "common/memory_usage.h"
 #include "kernels/batch_invariant.h"
 
 namespace motif::cli {
@@ -37,6 +38,7 @@ namespace {
 void prepare(train::Session& s, const DetectorOptions& o) {
   train::prepare_for_scoring(s);
   if (o.lora_dtype == "bf16") train::score_with_bf16_lora(s, "--lora-dtype bf16");
+  trace_memory("loading the detector");
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 
 #include "common/error.h"
 #include "common/log.h"
+#include "common/memory_usage.h"
 #include "data/pair_stream.h"
 #include "model/shared_prefix.h"
 #include "train/feature_cache.h"
@@ -39,12 +40,14 @@ std::vector<Scored> score_batch(model::Llava& model, const train::BatchBuilder& 
   opts.full_logits = false;
   opts.logit_positions = batch.answer_positions.unsqueeze(1);   // (B, 1)
   const auto logits = model->forward(in, opts).logits.squeeze(1);  // (B, V)
+  trace_memory("a scored batch");
   return score_answer_logits(logits, builder.digit_id(0), builder.digit_id(1));
 }
 
 std::vector<Scored> score_group_batch(model::Llava& model, const train::BatchBuilder& builder, const train::GroupBatch& batch) {
   c10::InferenceMode inference;
   const auto logits = model::forward_shared_prefix(*model, batch.inputs).logits;  // (R, V)
+  trace_memory("a scored group batch");
   return score_answer_logits(logits, builder.digit_id(0), builder.digit_id(1));
 }
 

@@ -166,7 +166,9 @@ LlamaForCausalLMImpl::LlamaForCausalLMImpl(const LlamaConfig& c, const at::Tenso
 }
 
 at::Tensor LlamaForCausalLMImpl::embed(const at::Tensor& ids) const {
-  return at::embedding(model->embed_tokens_weight, ids);
+  // In the activations' dtype (the final norm's): a bf16 table beside fp32 activations
+  // (train.bf16) widens the gathered rows, exactly.
+  return at::embedding(model->embed_tokens_weight, ids).to(model->norm->weight.scalar_type());
 }
 
 at::Tensor causal_mask(const at::Tensor& attention_mask, int64_t prefix_len, c10::ScalarType dtype,

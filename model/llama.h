@@ -101,7 +101,7 @@ TORCH_MODULE(LlamaModel);
 class LlamaForCausalLMImpl : public torch::nn::Module {
  public:
   LlamaForCausalLMImpl(const LlamaConfig& config, const at::TensorOptions& options);
-  at::Tensor embed(const at::Tensor& ids) const;  // [B, T] -> [B, T, D]
+  at::Tensor embed(const at::Tensor& ids) const;  // [B, T] -> [B, T, D] in the final norm's dtype
   LlamaModel model{nullptr};
   Linear lm_head{nullptr};  // untied
 };

@@ -86,17 +86,20 @@ void use_run_dtypes(Session& s) {
   }
   if (widened > 0) log_info("trained in full: {} tensors stored in bf16 held as fp32 masters", widened);
   if (!s.config.train.bf16) return;
-  // The frozen linears' weights in bf16 (oneDNN's bf16 GEMMs on fp32 activations); every other
-  // frozen tensor — norms, embeddings, biases — in fp32, also when the checkpoint was bf16
-  // (model.dtype bf16), so the activations and the fused kernels stay fp32.
-  std::set<const c10::TensorImpl*> linear_weights;
+  // The frozen linears' weights in bf16 (oneDNN's bf16 GEMMs on fp32 activations), and the frozen
+  // token table: its rows are gathered, and a bf16 row widened is exactly the fp32 one
+  // (LlamaForCausalLM::embed), so fp32 would only hold 4 B instead of 2 per entry (at 7B 525 MB of
+  // heap where the bf16 table stays mapped). Every other frozen tensor — norms, the tower's
+  // embeddings, biases — in fp32, also when the checkpoint was bf16 (model.dtype bf16), so the
+  // activations and the fused kernels stay fp32.
+  std::set<const c10::TensorImpl*> bf16_tensors{s.model->language_model->model->embed_tokens_weight.unsafeGetTensorImpl()};
   for (const auto& module : s.model->modules(/*include_self=*/false)) {
-    if (auto* linear = module->as<model::LinearImpl>()) linear_weights.insert(linear->weight.unsafeGetTensorImpl());
+    if (auto* linear = module->as<model::LinearImpl>()) bf16_tensors.insert(linear->weight.unsafeGetTensorImpl());
   }
   for (auto& item : s.model->named_parameters(/*recurse=*/true)) {
     auto& p = item.value();
     if (is_adapter_tensor(item.key()) || trains_in_full(tr, item.key()) || !p.is_floating_point()) continue;
-    const auto dtype = linear_weights.count(p.unsafeGetTensorImpl()) > 0 ? at::kBFloat16 : at::kFloat;
+    const auto dtype = bf16_tensors.count(p.unsafeGetTensorImpl()) > 0 ? at::kBFloat16 : at::kFloat;
     if (p.scalar_type() != dtype) p.set_data(p.to(dtype));
   }
   static std::once_flag told;  // once per process (a bench opens several sessions)

@@ -153,11 +153,13 @@ TEST_F(FeatureCacheTest, VisionHashIdentifiesTheTowerWeights) {
   EXPECT_NE(hc_bf16, weights::vision_weights_hash(*c2.model));
 }
 
-// train.bf16: the frozen linears' weights become bf16, every other frozen tensor (norms,
-// embeddings, biases) stays fp32 so activations stay fp32, trainable tensors are fp32 masters —
-// also from a bf16 model (model.dtype bf16, as the 7B config), whose trainable projector is
-// widened to fp32. The tower's hash changes with its linears' dtype.
-TEST_F(FeatureCacheTest, Bf16SessionHasBf16FrozenLinearsAndFp32EverythingElse) {
+// train.bf16: the frozen linears' weights and the frozen token table become bf16, every other
+// frozen tensor (norms, the tower's embeddings, biases) stays fp32 so activations stay fp32,
+// trainable tensors are fp32 masters — also from a bf16 model (model.dtype bf16, as the 7B
+// config), whose trainable projector is widened to fp32. The tower's hash changes with its
+// linears' dtype. The bf16 token table gives the logits of the fp32 one bit for bit (its rows
+// widen exactly).
+TEST_F(FeatureCacheTest, Bf16SessionHasBf16FrozenLinearsAndTokenTableAndFp32EverythingElse) {
   for (const std::string stored : {"f32", "bf16"}) {
     auto overrides = tiny_overrides(base_shards(), 1);
     overrides.push_back("train.bf16=true");
@@ -179,10 +181,31 @@ TEST_F(FeatureCacheTest, Bf16SessionHasBf16FrozenLinearsAndFp32EverythingElse) {
       EXPECT_EQ(item.value().scalar_type(), at::kFloat) << stored << ": " << item.key();
       fp32_frozen += !item.value().requires_grad();
     }
-    EXPECT_GT(fp32_frozen, 0) << "norms and embeddings stay fp32";
+    EXPECT_GT(fp32_frozen, 0) << "norms and the tower's embeddings stay fp32";
     ASSERT_FALSE(s.trainable.empty());
     for (const auto& [name, t] : s.trainable) EXPECT_EQ(t.scalar_type(), at::kFloat) << stored << ": " << name;
     EXPECT_NE(weights::vision_weights_hash(*s.model), weights::vision_weights_hash(*tiny_session(base_shards(), 1).model));
+
+    auto& table = s.model->language_model->model->embed_tokens_weight;
+    EXPECT_EQ(table.scalar_type(), at::kBFloat16) << stored << ": the frozen token table";
+    s.model->eval();
+    if (s.adapter) s.adapter->set_training(false);
+    const auto batch = s.builder->build(first_examples(base_shards(), {}, 4));
+    auto logits = [&] {
+      c10::InferenceMode inference;
+      model::ForwardOptions opts;
+      opts.full_logits = true;
+      auto in = batch.inputs;
+      in.labels = at::Tensor();
+      return s.model->forward(in, opts).logits;
+    };
+    const auto with_bf16_table = logits();
+    EXPECT_EQ(with_bf16_table.scalar_type(), at::kFloat) << "fp32 activations";
+    {
+      at::NoGradGuard no_grad;
+      table.set_data(table.to(at::kFloat));
+    }
+    EXPECT_TRUE(at::equal(with_bf16_table, logits())) << stored << ": the widened table's logits";
   }
 }
 
