@@ -12,25 +12,15 @@
 #include "lora/lora_linear.h"
 #include "model/linear.h"
 #include "model/shared_input_linears.h"
+#include "tests/support/bf16_paths.h"
 #include "tests/support/test_support.h"
 
 namespace motif::lora {
 namespace {
 
-at::Tensor rounded(const at::Tensor& x) { return x.to(at::kBFloat16).to(at::kFloat); }
+using test::on_each_bf16_path;
 
-// Runs f on oneDNN's bf16 GEMM (when this CPU runs it) and on the widened fp32 path.
-template <typename F>
-void on_each_bf16_path(F&& f) {
-  ScopedKernels fused_set(KernelSet::all_fused());
-  if (native_bf16_gemm()) {
-    SCOPED_TRACE("native oneDNN bf16 GEMM");
-    f();
-  }
-  ScopedWidenedBf16Gemm widened;
-  SCOPED_TRACE("widened to fp32");
-  f();
-}
+at::Tensor rounded(const at::Tensor& x) { return test::rounded_to_bf16(x); }
 
 struct FrozenLinear {
   model::Linear linear{nullptr};
