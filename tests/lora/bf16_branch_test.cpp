@@ -6,7 +6,6 @@
 #include <gmock/gmock.h>
 #include <torch/torch.h>
 
-#include "common/error.h"
 #include "kernels/blas_gemm.h"
 #include "kernels/fused_or_reference.h"
 #include "lora/lora_linear.h"
