@@ -35,9 +35,9 @@ Operand<T> operand(const at::Tensor& x) {
   return {ptr(c), cols, false, c};
 }
 
-// fp32 a times bf16 b (a frozen weight).
+// fp32 (or already rounded bf16) a times bf16 b (a frozen weight).
 bool bf16_weight(const at::Tensor& a, const at::Tensor& b) {
-  return a.scalar_type() == at::kFloat && b.scalar_type() == at::kBFloat16;
+  return (a.scalar_type() == at::kFloat || a.scalar_type() == at::kBFloat16) && b.scalar_type() == at::kBFloat16;
 }
 
 bool on_gemm_rows(const at::Tensor& a, const at::Tensor& b) {
@@ -61,7 +61,7 @@ void check_2d(const at::Tensor& a, const at::Tensor& b) {
 at::Tensor fp32_mm(const at::Tensor& a, const at::Tensor& b, float alpha) {
   check_2d(a, b);
   if (!bf16_weight(a, b) && !on_gemm_rows(a, b)) return alpha == 1.0f ? at::mm(a, b) : at::mm(a, b).mul_(alpha);
-  auto out = at::empty({a.size(0), b.size(1)}, a.options());
+  auto out = at::empty({a.size(0), b.size(1)}, a.options().dtype(at::kFloat));
   fp32_mm_out(out, a, b, alpha, 0.0f);
   return out;
 }
@@ -71,7 +71,7 @@ void fp32_mm_out(const at::Tensor& out, const at::Tensor& a, const at::Tensor& b
   MOTIF_CHECK(out.dim() == 2 && out.size(0) == a.size(0) && out.size(1) == b.size(1), "fp32_mm_out: out [{}] for [{}]·[{}]",
               fmt::join(out.sizes(), ", "), fmt::join(a.sizes(), ", "), fmt::join(b.sizes(), ", "));
   if (bf16_weight(a, b) && out.scalar_type() == at::kFloat) {
-    const auto a16 = a.to(at::kBFloat16);  // keeps a's layout (rows or columns contiguous)
+    const auto a16 = a.to(at::kBFloat16);  // keeps a's layout (rows or columns contiguous); a itself if bf16
     if (bf16_gemm_kernel() && !native_bf16_gemm()) {
       // No bf16 GEMM on this CPU: the same bf16 values multiplied on the fp32 GEMM (layouts kept).
       fp32_mm_out(out, a16.to(at::kFloat), b.to(at::kFloat), alpha, beta);

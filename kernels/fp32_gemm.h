@@ -11,7 +11,8 @@
 // with an fp32 result (kernel bf16_gemm; else at::mm in bf16, cast back to fp32): on oneDNN's
 // gemm_bf16bf16f32 where this CPU runs it (AVX-512), else both operands are widened to fp32 and
 // multiplied on the fp32 GEMM — the same products (a product of two bf16 values is exact in
-// fp32), at fp32's speed, with the weight still stored in bf16.
+// fp32), at fp32's speed, with the weight still stored in bf16. a may be bf16 already (rounded
+// once for several products); the result is fp32 all the same.
 #pragma once
 
 #include <ATen/core/Tensor.h>
