@@ -138,7 +138,9 @@ TEST(TrainingOptimizer, ASaveOnAFullDiskIsAnErrorWhereverTheDiskFills) {
     ASSERT_EQ(waitpid(child, &status, 0), child);
     EXPECT_TRUE(WIFEXITED(status)) << "limit " << limit << " of " << size << " bytes: killed by signal "
                                    << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-    if (WIFEXITED(status)) EXPECT_EQ(WEXITSTATUS(status), 0) << "limit " << limit << " of " << size << " bytes";
+    if (WIFEXITED(status)) {
+      EXPECT_EQ(WEXITSTATUS(status), 0) << "limit " << limit << " of " << size << " bytes";
+    }
   }
 }
 
