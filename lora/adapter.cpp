@@ -37,6 +37,10 @@ void Adapter::round_factors_to_bf16() {
   for (auto& l : layers_) l.delta->round_factors_to_bf16();
 }
 
+void Adapter::set_bf16_products(bool on) {
+  for (auto& l : layers_) l.delta->set_bf16_products(on);
+}
+
 // A layer is merged exactly when its Linear no longer runs the delta.
 bool Adapter::merged() const {
   return !layers_.empty() && !layers_.front().base->delta();

@@ -47,6 +47,8 @@ class Adapter {
   void set_training(bool on);
   // Every branch's A and B rounded to bf16 (LoraDelta::round_factors_to_bf16): scoring only.
   void round_factors_to_bf16();
+  // Every branch's products on the bf16 GEMM in training (LoraDelta::set_bf16_products; train.bf16_lora).
+  void set_bf16_products(bool on);
 
   // W ← W + scaling·B·A (fp32, cast to W's dtype); merged layers skip the delta. Idempotent.
   void merge();

@@ -28,17 +28,25 @@ at::Tensor widened(const at::Tensor& factor) { return factor.to(at::kFloat); }
 // OpenBLAS thread, or on oneDNN (kernels/fp32_gemm.h). Backward is autograd's own mm/addmm backward for these layouts (torch 1.13
 // mm_mat1_backward / mm_mat2_backward: A and B enter transposed, so their gradients are computed
 // as gradᵀ·input), so the numbers are those of the plain ATen graph.
+//
+// bf16_products: A and B enter as their bf16 roundings, and x, x·Aᵀ, the incoming gradient and
+// its product with B are each rounded to bf16 once, so all six products run on the bf16 GEMM
+// (fp32 accumulation, fp32 results); the backward keeps the bf16 x and x·Aᵀ it multiplies. The
+// gradients of A and B come out in fp32, for the fp32 masters.
 struct LoraAddFunction : public torch::autograd::Function<LoraAddFunction> {
   static at::Tensor forward(AutogradContext* ctx, at::Tensor y, const at::Tensor& x, const at::Tensor& a,
-                            const at::Tensor& b, double scaling) {
+                            const at::Tensor& b, double scaling, bool bf16_products) {
     SkinnyGemmScope skinny;
+    const auto rounded = [bf16_products](const at::Tensor& t) { return bf16_products ? t.to(at::kBFloat16) : t; };
+    const auto x_m = rounded(x), a_m = rounded(a), b_m = rounded(b);  // [N, in], [r, in], [out, r]
     // Aᵀ copied row-major [in, r]: oneDNN runs x·Aᵀ on a narrow transposed operand at ~70% of the
     // plain product's speed (kernels/shared_input_product.cpp); the copy costs a tenth of that.
-    auto xa = fp32_mm(x, a.t().contiguous());                                     // [N, r]
-    fp32_mm_out(y, xa, b.t(), static_cast<float>(scaling), /*beta=*/1.0f);         // += s·[N, r]·[r, out]
+    const auto xa = rounded(fp32_mm(x_m, a_m.t().contiguous()));                      // [N, r]
+    fp32_mm_out(y, xa, b_m.t(), static_cast<float>(scaling), /*beta=*/1.0f);         // += s·[N, r]·[r, out]
     ctx->mark_dirty({y});
-    ctx->save_for_backward({x, a, b, xa});
+    ctx->save_for_backward({x_m, a_m, b_m, xa});
     ctx->saved_data["scaling"] = scaling;
+    ctx->saved_data["bf16_products"] = bf16_products;
     return y;
   }
 
@@ -46,16 +54,18 @@ struct LoraAddFunction : public torch::autograd::Function<LoraAddFunction> {
     const auto saved = ctx->get_saved_variables();
     const auto &x = saved[0], &a = saved[1], &b = saved[2], &xa = saved[3];
     const double scaling = ctx->saved_data["scaling"].toDouble();
-    const auto& dy = grads[0];                           // [N, out]
+    const bool bf16_products = ctx->saved_data["bf16_products"].toBool();
+    const auto rounded = [bf16_products](const at::Tensor& t) { return bf16_products ? t.to(at::kBFloat16) : t; };
+    const auto dy = rounded(grads[0]);                   // [N, out]
     SkinnyGemmScope skinny;
     at::Tensor dx, da, db;
     if (ctx->needs_input_grad(3)) db = fp32_mm(dy.t(), xa) * scaling;       // [out, r]
     if (ctx->needs_input_grad(1) || ctx->needs_input_grad(2)) {
-      const auto dxa = fp32_mm(dy, b) * scaling;                            // [N, r]
+      const auto dxa = rounded(fp32_mm(dy, b) * scaling);                   // [N, r]
       if (ctx->needs_input_grad(2)) da = fp32_mm(dxa.t(), x);               // [r, in]
       if (ctx->needs_input_grad(1)) dx = fp32_mm(dxa, a);                   // [N, in]
     }
-    return {dy, dx, da, db, at::Tensor()};
+    return {grads[0], dx, da, db, at::Tensor(), at::Tensor()};
   }
 };
 
@@ -99,15 +109,20 @@ at::Tensor LoraDelta::forward(const at::Tensor& x) {
 }
 
 void LoraDelta::add_to(at::Tensor& y, const at::Tensor& x) {
-  if (y.scalar_type() != at::kFloat || x.scalar_type() != at::kFloat || !fused(Kernel::lora_add)) {
+  const bool fp32 = y.scalar_type() == at::kFloat && x.scalar_type() == at::kFloat;
+  const bool bf16_products = bf16_products_ && is_training();
+  MOTIF_CHECK(fp32 || !bf16_products, "LoRA bf16 products (train.bf16_lora) need fp32 activations; got {} into {}",
+              c10::toString(x.scalar_type()), c10::toString(y.scalar_type()));
+  if (!bf16_products && (!fp32 || !fused(Kernel::lora_add))) {
     y.add_(forward(x));
     return;
   }
-  y = LoraAddFunction::apply(y, branch_input(x), a_->weight, b_->weight, scaling_);
+  y = LoraAddFunction::apply(y, branch_input(x), a_->weight, b_->weight, scaling_, bf16_products);
 }
 
 std::optional<model::LowRankFactors> LoraDelta::low_rank() const {
-  if (dropout_ > 0.0 && is_training()) return std::nullopt;
+  // Training's bf16 products stay in add_to, where they are defined.
+  if ((dropout_ > 0.0 || bf16_products_) && is_training()) return std::nullopt;
   return model::LowRankFactors{a_->weight, b_->weight, scaling_};
 }
 

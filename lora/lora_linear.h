@@ -10,6 +10,13 @@
 // two products then run on the bf16 GEMM as the frozen bf16 weights' do (the fp32 input rounded to
 // bf16 at each product, products and sums in fp32, the result fp32), not the numbers training
 // computed (docs/evaluation.md#bf16-lora-branch).
+//
+// For training, opt in (train.bf16_lora) with set_bf16_products(true): the masters stay fp32 and
+// receive fp32 gradients, but every product of the branch — forward and backward — runs on the
+// bf16 GEMM: both operands rounded to bf16 (the factors once per call, the activations and the
+// incoming gradient at each product), products and sums in fp32, fp32 results. That is the
+// precision of the reference recipe's bf16 training (LLaVA's DeepSpeed bf16 run holds the
+// adapter in bf16 with fp32 optimizer masters), not the fp32 branch's numbers (docs/training.md#bf16-lora).
 #pragma once
 
 #include <cstdint>
@@ -38,7 +45,8 @@ class LoraDelta : public model::LinearDelta {
   at::Tensor forward(const at::Tensor& x) override;  // x [..., in] -> [..., out] in x's dtype
   // y += scaling · (dropout(x)·Aᵀ)·Bᵀ, the second product accumulated into y (beta 1, alpha
   // scaling): no [N, out] temporaries for the product, the scaling and the sum; all GEMMs on one
-  // BLAS thread (kernels/blas_threads.h). fp32 only; other dtypes add forward(x).
+  // BLAS thread (kernels/blas_threads.h). fp32 only; other dtypes add forward(x). The bf16
+  // products (set_bf16_products, training) always take this path, whatever the kernel set.
   void add_to(at::Tensor& y, const at::Tensor& x) override;
   // A, B and the scaling, unless dropout is active (training with dropout > 0).
   std::optional<model::LowRankFactors> low_rank() const override;
@@ -48,6 +56,9 @@ class LoraDelta : public model::LinearDelta {
   // masters are freed. For scoring sessions: a rounded branch cannot train or be saved as trained.
   void round_factors_to_bf16();
   bool factors_in_bf16() const { return a_->weight.scalar_type() == at::kBFloat16; }
+  // In training mode, the branch's products on the bf16 GEMM (above); eval mode keeps the fp32
+  // branch, the numbers scoring the saved adapter computes.
+  void set_bf16_products(bool on) { bf16_products_ = on; }
 
   const at::Tensor& lora_A() const { return a_->weight; }
 
@@ -66,6 +77,7 @@ class LoraDelta : public model::LinearDelta {
   std::shared_ptr<LoraWeightImpl> a_, b_;
   double scaling_;
   double dropout_;
+  bool bf16_products_ = false;
 };
 
 }  // namespace motif::lora

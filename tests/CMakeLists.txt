@@ -34,6 +34,7 @@ motif_test(weights_tests
 
 motif_test(lora_tests
   SRCS lora/lora_config_test.cpp lora/lora_golden_test.cpp lora/adapter_io_test.cpp lora/bf16_branch_test.cpp
+       lora/bf16_products_test.cpp
   DEPS motif_lora motif_weights motif_model)
 
 motif_test(processor_tests

@@ -50,6 +50,7 @@ Session open_session(const TrainConfig& cfg, const std::string& adapter_dir) {
     lc.validate(cfg.source_file + ": lora");
     s.adapter = lora::inject_lora(s.model, lc, cfg.train.seed);
   }
+  if (s.adapter && cfg.train.bf16_lora) s.adapter->set_bf16_products(true);  // in training mode only
   use_run_dtypes(s);
   s.tokenizer = processor::Tokenizer::load(resolve_shipped(cfg.tokenizer));
   s.builder = std::make_unique<BatchBuilder>(

@@ -55,6 +55,8 @@ void TrainConfig::validate() const {
   need(eval.max_items >= 0, "eval.max_items", "must be >= 0 (0: all pairs)");
   need(eval.every_steps >= 0, "eval.every_steps", "must be >= 0 (0: only at the end)");
   need(checkpoint.every_steps >= 0, "checkpoint.every_steps", "must be >= 0 (0: only at the end)");
+  need(!train.bf16_lora || train.bf16, "train.bf16_lora",
+       "needs train.bf16: true (the LoRA branch joins the bf16 frozen weights on the bf16 GEMM)");
   need(train.positive_weight > 0, "train.positive_weight", "must be positive");
   need(train.positive_weight == 1.0 || train.loss == LossMode::kAnswer, "train.positive_weight",
        "only applies to the answer loss");
@@ -139,6 +141,7 @@ TrainConfig train_config_from_yaml(const YAML::Node& root, const std::string& fi
     r.get("seed", c.train.seed);
     r.get("threads", c.train.threads);
     r.get("bf16", c.train.bf16);
+    r.get("bf16_lora", c.train.bf16_lora);
     r.get("gradient_checkpointing", c.train.gradient_checkpointing);
     r.get_enum("loss", c.train.loss, kLossModes);
     r.get("positive_weight", c.train.positive_weight);
@@ -256,7 +259,8 @@ std::string to_yaml(const TrainConfig& c) {
     << c.train.batch_size << YAML::Key << "grad_accum" << YAML::Value << c.train.grad_accum << YAML::Key
     << "epochs" << YAML::Value << c.train.epochs << YAML::Key << "max_steps" << YAML::Value << c.train.max_steps
     << YAML::Key << "seed" << YAML::Value << c.train.seed << YAML::Key << "threads" << YAML::Value
-    << c.train.threads << YAML::Key << "bf16" << YAML::Value << c.train.bf16 << YAML::Key
+    << c.train.threads << YAML::Key << "bf16" << YAML::Value << c.train.bf16 << YAML::Key << "bf16_lora"
+    << YAML::Value << c.train.bf16_lora << YAML::Key
     << "gradient_checkpointing" << YAML::Value << c.train.gradient_checkpointing << YAML::Key << "loss"
     << YAML::Value << enum_name(c.train.loss, kLossModes) << YAML::Key << "positive_weight" << YAML::Value << c.train.positive_weight << YAML::Key << "log_every" << YAML::Value << c.train.log_every
     << YAML::EndMap;

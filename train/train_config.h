@@ -97,6 +97,8 @@ struct TrainSection {
   uint64_t seed = 0;
   int64_t threads = 0;          // 0: all cores
   bool bf16 = false;            // frozen weights cast to bf16 (oneDNN GEMMs); trainables stay fp32
+  bool bf16_lora = false;       // with bf16: the LoRA branch's products on the bf16 GEMM too (fp32
+                                // masters and gradients; lora/lora_linear.h, docs/training.md#bf16-lora)
   bool gradient_checkpointing = false;
   LossMode loss = LossMode::kAnswer;
   double positive_weight = 1.0; // answer loss weight of positive pairs (1: MotIF's plain mean)

@@ -159,12 +159,13 @@ TEST_F(TrainConfigTest, NumbersOutsideTheirRangeAreErrors) {
   EXPECT_THAT(error_of(path, {"eval.batch_size=0"}), HasSubstr("eval.batch_size: must be positive"));
   EXPECT_THAT(error_of(path, {"checkpoint.every_steps=-1"}), HasSubstr("checkpoint.every_steps: must be >= 0"));
   EXPECT_THAT(error_of(path, {"eval.split=\"\""}), HasSubstr("eval.split: must name a split"));
+  EXPECT_THAT(error_of(path, {"train.bf16_lora=true"}), HasSubstr("train.bf16_lora: needs train.bf16: true"));
 }
 
 TEST_F(TrainConfigTest, ResolvedYamlReloadsToTheSameValues) {
   const auto a = load_train_config(write("ok.yaml", kBase),
                                    {"train.max_steps=7", "lora.target_modules=[q_proj, v_proj]",
-                                    "optim.weight_decay=0.25", "train.bf16=true"});
+                                    "optim.weight_decay=0.25", "train.bf16=true", "train.bf16_lora=true"});
   const auto yaml = to_yaml(a);
   const auto b = load_train_config(write("resolved.yaml", yaml));
   EXPECT_EQ(to_yaml(b), yaml);
@@ -174,6 +175,7 @@ TEST_F(TrainConfigTest, ResolvedYamlReloadsToTheSameValues) {
   EXPECT_DOUBLE_EQ(b.optim.weight_decay, 0.25);
   EXPECT_DOUBLE_EQ(b.optim.lr, 1e-3);
   EXPECT_TRUE(b.train.bf16);
+  EXPECT_TRUE(b.train.bf16_lora);
   EXPECT_EQ(b.lora.target_regex, a.lora.target_regex);
   EXPECT_DOUBLE_EQ(b.optim.eps, a.optim.eps);
 }

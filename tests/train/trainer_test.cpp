@@ -390,6 +390,31 @@ TEST_F(TrainerTest, Bf16FrozenWeightsKeepFp32MastersAndLearn) {
   for (const auto& [name, info] : adapter->tensors()) EXPECT_EQ(info.dtype, "F32") << name;
 }
 
+// train.bf16_lora: the LoRA branch's products on the bf16 GEMM too. B starts at zero, so the first
+// step's loss is the plain bf16 run's exactly; after that the losses follow within bf16 rounding of
+// the branch's gradients (the fp32 masters and the saved adapter unchanged in kind).
+TEST_F(TrainerTest, Bf16LoraProductsTrainBesideTheFp32Branch) {
+  const std::string steps = "--set train.bf16=true --set train.max_steps=6 --set checkpoint.every_steps=0 "
+                            "--set eval.enabled=false";
+  const auto plain = dir + "/bf16-plain", branch = dir + "/bf16-lora";
+  std::string log;
+  ASSERT_EQ(test::run_command(train_command(plain, steps), &log), 0) << log;
+  ASSERT_EQ(test::run_command(train_command(branch, steps + " --set train.bf16_lora=true"), &log), 0) << log;
+  const auto a = losses(plain), b = losses(branch);
+  ASSERT_EQ(a.size(), 6u);
+  ASSERT_EQ(b.size(), 6u);
+  EXPECT_EQ(a[0], b[0]) << "B = 0: the branch adds nothing to the first forward";
+  bool moved = false;
+  for (size_t i = 1; i < a.size(); ++i) {
+    moved = moved || a[i] != b[i];
+    EXPECT_NEAR(b[i], a[i], 0.02 * a[i]) << "step " << i + 1;
+  }
+  EXPECT_TRUE(moved) << "train.bf16_lora did not reach the branch";
+  auto adapter = weights::SafetensorsFile::open(branch + "/adapter/adapter_model.safetensors");
+  for (const auto& [name, info] : adapter->tensors()) EXPECT_EQ(info.dtype, "F32") << name;
+  EXPECT_THAT(test::read_file(branch + "/config.yaml"), HasSubstr("bf16_lora: true"));
+}
+
 // A train.bf16 run on a bf16 checkpoint is scored in the dtypes it trained in: open_run (motif
 // eval/score/rank/serve --run) gives every tensor the training session's dtype — the frozen
 // linears bf16, norms and embeddings fp32 (fp32 activations), the trained projector an fp32 master
