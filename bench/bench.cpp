@@ -181,6 +181,13 @@ struct StepProbe {
   std::vector<at::Tensor> grads;   // per trainable tensor (fp32 masters), before the optimizer
 };
 
+// The run config a variant opens its session with: training's LoRA branch as the variant says.
+train::TrainConfig variant_run_config(const BenchConfig& bench_config, bool train, bool bf16_lora) {
+  auto run = bench_config.run;
+  run.train.bf16_lora = train && bf16_lora;
+  return run;
+}
+
 // One measured variant (mode × sharing): its own session, optimizer and inputs, stepped in turn
 // with the others so that every variant sees the same machine.
 class VariantRunner {
@@ -190,7 +197,7 @@ class VariantRunner {
       : train_(mode == "train"),
         kernels_(kernels),
         batch_invariant_(batch_invariant),
-        session_(train::open_session(bench_config.run)) {
+        session_(train::open_session(variant_run_config(bench_config, train_, bf16_lora))) {
     const auto& config = bench_config.run;
     const auto& b = bench_config.bench;
     group_ = opt.group >= 0 ? opt.group : b.group;
@@ -318,10 +325,12 @@ class VariantRunner {
 Bf16Deviation measure_bf16_deviation(const BenchConfig& config, const BenchOptions& options) {
   BenchConfig fp32 = config;
   fp32.run.train.bf16 = false;
+  fp32.run.train.bf16_lora = false;  // the fp32 reference branch too
   BenchOptions opt = options;
   opt.shards.clear();
   opt.world = nullptr;  // one process's two precisions
-  VariantRunner bf16_run(config, opt, "train", opt.share), fp32_run(fp32, opt, "train", opt.share);
+  VariantRunner bf16_run(config, opt, "train", opt.share, KernelSet::all_fused(), false, config.run.train.bf16_lora),
+      fp32_run(fp32, opt, "train", opt.share);
   // LoRA dropout draws its masks from the global generator: the same seed before each step gives
   // both runs the same masks, so the difference is the precision's alone.
   StepProbe a, b;
@@ -400,14 +409,19 @@ std::vector<BenchResult> run_bench(const BenchConfig& bench_config, const BenchO
   }
   std::vector<Variant> variants;
   for (const auto& mode : modes) {
-    for (const auto& lora : opt.lora_dtypes) {
+    // Without --lora-dtype: training's branch as configured (train.bf16_lora), scoring's fp32.
+    const bool train = mode == "train";
+    auto lora_dtypes = opt.lora_dtypes;
+    if (lora_dtypes.empty()) lora_dtypes = {train && config.train.bf16_lora ? "bf16" : "f32"};
+    for (const auto& lora : lora_dtypes) {
       const bool bf16_lora = lora == "bf16";
-      if (bf16_lora && mode == "train") continue;  // training computes the fp32 branch
+      if (bf16_lora && train && !config.train.bf16) {
+        throw ConfigError("bench --lora-dtype bf16: training's bf16 LoRA branch (train.bf16_lora) needs train.bf16: true");
+      }
       variants.push_back({mode, opt.share, bf16_lora});
       if (opt.with_unshared && opt.share) variants.push_back({mode, false, bf16_lora});
     }
   }
-  MOTIF_CHECK(!variants.empty(), "bench: --lora-dtype bf16 applies to score variants only (--mode {})", opt.mode);
   configure_threads(static_cast<int>(config.train.threads), config.train.bf16);  // as the sessions will
   log_info("bench: measuring the GEMM peak (fp32, bf16) on {} threads", configured_threads());
   const auto fp32_peak = measure_gemm_peak(at::kFloat, b.peak_seconds);

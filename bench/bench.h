@@ -40,10 +40,11 @@ struct BenchOptions {
   // Data-parallel (under motif launch): training steps average their gradients over the world
   // (train/data_parallel.h); samples/s and GFLOP/s are the world's, the peak rank 0's × world.
   distributed::ProcessGroup* world = nullptr;
-  // Scoring's LoRA branch: "f32" (the numbers training computed), "bf16" (train::score_with_bf16_lora:
-  // A, B rounded to bf16, the branch on the bf16 GEMM), or both: every score variant runs with
-  // each, steps interleaved. Training variants keep the fp32 branch.
-  std::vector<std::string> lora_dtypes{"f32"};
+  // The LoRA branch: "f32", "bf16", or both: every variant runs with each, steps interleaved.
+  // Scoring's bf16 is train::score_with_bf16_lora (A, B rounded to bf16, the branch on the bf16
+  // GEMM), training's is train.bf16_lora (fp32 masters, the products on the bf16 GEMM). Empty:
+  // training as configured (train.bf16_lora), scoring f32.
+  std::vector<std::string> lora_dtypes;
   bool bf16_deviation = true;  // with train.bf16: also one fp32 step on the same weights (at 7B an
                                // fp32 copy, 26 GiB, does not fit in 24 GB: --no-bf16-deviation)
 };

@@ -50,8 +50,8 @@ Action register_bench(CLI::App& app) {
   cmd->add_flag("!--no-bf16-deviation", a->options.bf16_deviation,
                 "with train.bf16, skip the fp32 step on the same weights (it needs an fp32 copy of the model)");
   cmd->add_option("--lora-dtype", a->options.lora_dtypes,
-                  "scoring's LoRA branch: f32 (default), bf16 (motif score --lora-dtype bf16), or f32,bf16: every "
-                  "score variant with each, interleaved")
+                  "the LoRA branch: f32, bf16 (scoring: motif score --lora-dtype bf16; training: train.bf16_lora), or "
+                  "f32,bf16: every variant with each, interleaved (default: training as configured, scoring f32)")
       ->delimiter(',');
   cmd->add_option("--set", a->sets, "override a key: --set train.bf16=true (repeatable)");
   return [a] {

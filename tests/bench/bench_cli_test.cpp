@@ -222,17 +222,26 @@ TEST(BenchCli, Bf16CachedFeaturesAndItsDeviation) {
 // With LoRA dropout (the MotIF recipe's 0.05) both runs draw the same masks: otherwise the
 // gradients differ by the masks, not the precision (12.8% instead of 0.8% at medium-336).
 TEST(BenchCli, Bf16ReportsItsDeviationFromFp32) {
-  const auto r = bench("--mode score --steps 1 --set bench.warmup=0 --set train.bf16=true --set lora.dropout=0.05");
-  ASSERT_EQ(r.code, 0) << r.err;
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(r.out, m, std::regex(R"(bf16 against fp32 .*max \|Δ answer logit\| ([0-9.e-]+) .*)"
-                                                     R"(gradient relative error ([0-9.e-]+))")))
-      << r.out;
-  const double logit = std::stod(m[1]), grad = std::stod(m[2]);
+  // (max |Δ answer logit|, gradient relative error) of a bf16 bench with `extra`.
+  const auto deviation = [](const std::string& extra) {
+    const auto r = bench("--mode score --steps 1 --set bench.warmup=0 --set train.bf16=true --set lora.dropout=0.05 " + extra);
+    EXPECT_EQ(r.code, 0) << r.err;
+    std::smatch m;
+    EXPECT_TRUE(std::regex_search(r.out, m, std::regex(R"(bf16 against fp32 .*max \|Δ answer logit\| ([0-9.e-]+) .*)"
+                                                       R"(gradient relative error ([0-9.e-]+))")))
+        << r.out;
+    return m.empty() ? std::pair{-1.0, -1.0} : std::pair{std::stod(m[1]), std::stod(m[2])};
+  };
+  const auto [logit, grad] = deviation("");
   EXPECT_GT(logit, 0.0);
   EXPECT_LT(logit, 0.5);
   EXPECT_GT(grad, 0.0);
   EXPECT_LT(grad, 0.05);  // 0.9% measured; 11.6% with unmatched dropout masks
+  // train.bf16_lora's step is the one compared: its gradients move (B = 0 leaves the logits alone).
+  const auto [logit_lora, grad_lora] = deviation("--set train.bf16_lora=true");
+  EXPECT_EQ(logit_lora, logit);
+  EXPECT_NE(grad_lora, grad);
+  EXPECT_LT(grad_lora, 0.05);
 }
 
 // Under motif launch: training steps all-reduce their gradients; rank 0 alone reports, with the
@@ -261,23 +270,29 @@ TEST(BenchCli, DataParallelTrainingReportsTheAllReduce) {
   EXPECT_NEAR(std::stod(achieved[2]), 100 * std::stod(achieved[1]) / std::stod(peak[1]), 0.2) << out;
 }
 
-// Scoring with the bf16 LoRA branch beside the fp32 one (train.bf16: the branch only differs on bf16
-// frozen weights): same FLOPs, its own row; training variants keep the fp32 branch; fp32 weights
-// (the adapter merged) and unknown names are clear errors before any step.
+// The bf16 LoRA branch beside the fp32 one (train.bf16: the branch only differs on bf16 frozen
+// weights): same FLOPs, its own row, for scoring (A and B rounded) and for training
+// (train.bf16_lora); without --lora-dtype training runs as configured. fp32 weights (scoring: the
+// adapter merged; training: no bf16 GEMM to join) and unknown names are clear errors before any step.
 TEST(BenchCli, Bf16LoraBranchRunsBesideTheFp32One) {
   const auto r = bench("--mode train,score --lora-dtype f32,bf16 --steps 1 --set bench.warmup=0 --set train.bf16=true "
                        "--no-bf16-deviation");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("| score shared-prefix | "));
   EXPECT_THAT(r.out, HasSubstr("| score shared-prefix (bf16 LoRA branch) | "));
+  EXPECT_THAT(r.out, HasSubstr("| train shared-prefix | "));
+  EXPECT_THAT(r.out, HasSubstr("| train shared-prefix (bf16 LoRA branch) | "));
   EXPECT_THAT(r.out, HasSubstr("| bf16 | bf16 LoRA branch | "));
-  EXPECT_THAT(r.out, Not(HasSubstr("| train shared-prefix (bf16 LoRA branch) | ")));
+  const auto configured = bench("--mode train --steps 1 --set bench.warmup=0 --set train.bf16=true "
+                                "--set train.bf16_lora=true --no-bf16-deviation");
+  ASSERT_EQ(configured.code, 0) << configured.err;
+  EXPECT_THAT(configured.out, HasSubstr("| bf16 LoRA branch | "));
   const auto fp32 = bench("--mode score --lora-dtype bf16 --steps 1 --set bench.warmup=0");
   EXPECT_NE(fp32.code, 0);
   EXPECT_THAT(fp32.err, HasSubstr("merged"));
-  const auto train_only = bench("--mode train --lora-dtype bf16 --steps 1 --set train.bf16=true");
-  EXPECT_NE(train_only.code, 0);
-  EXPECT_THAT(train_only.err, HasSubstr("score variants only"));
+  const auto fp32_train = bench("--mode train --lora-dtype bf16 --steps 1");
+  EXPECT_NE(fp32_train.code, 0);
+  EXPECT_THAT(fp32_train.err, HasSubstr("needs train.bf16: true"));
   const auto bad = bench("--mode score --lora-dtype f16 --steps 1");
   EXPECT_NE(bad.code, 0);
   EXPECT_THAT(bad.err, HasSubstr("--lora-dtype"));
