@@ -18,6 +18,8 @@
 #   MOTIF_DRILL_IMAGE_SIZE side of the rendered demos (default 336)
 #   MOTIF_DRILL_KILL     timed (default) or step (see the kill below)
 #   MOTIF_DRILL_BENCH    0 skips the bench phase
+#   MOTIF_DRILL_DISK_GB  free disk the drill needs in DIR before it starts at init (default 64 for
+#                        the 7B config, 0 for others): what it writes, DIR's earlier drill counted as free
 #   MOTIF_DRILL_FROM     start at this phase of an earlier drill in DIR (init inspect convert data
 #                        features train kill resume score score-bf16-lora merge score-merged bench), keeping its
 #                        earlier rows
@@ -53,6 +55,19 @@ else
   keep=$(printf '%s\n' "${PHASES[@]}" | sed "/^$FROM\$/,\$d")
   grep -F -f <(printf '| %s |\n' $keep) "$ROWS" >"$ROWS.kept" || true
   mv "$ROWS.kept" "$ROWS"
+fi
+# Disk, checked before hours of work: at 7B the drill writes three 14 GB checkpoints (hf, ckpt,
+# merged) and two runs of ~11 GB (each keeps the optimizer state of its two checkpoints).
+DEFAULT_DISK_GB=0
+[ "$CONFIG" != "$(realpath -m configs/llava-1.5-7b.yaml)" ] || DEFAULT_DISK_GB=64
+NEED_GB=${MOTIF_DRILL_DISK_GB:-$DEFAULT_DISK_GB}
+if [ "$FROM" = init ] && [ "$NEED_GB" -gt 0 ]; then
+  free_kb=$(df -Pk "$DIR" | awk 'NR == 2 {print $4}')
+  earlier_kb=$(du -sk "$DIR" | cut -f1)  # the phases replace an earlier drill's outputs
+  have_gb=$(( (free_kb + earlier_kb) / 1048576 ))
+  [ "$have_gb" -ge "$NEED_GB" ] || {
+    echo "drill: $DIR has $have_gb GB free (its earlier drill included); the drill writes ~$NEED_GB GB" \
+      "— free some space, choose another DIR, or set MOTIF_DRILL_DISK_GB" >&2; exit 2; }
 fi
 STARTED=0
 # due KEY: true once the drill has reached FROM (every phase from there on runs).
@@ -174,13 +189,17 @@ echo "drill: bf16 vs fp32 LoRA branch: max |ΔP(1)| $BF16_LORA_DIFF, max |Δ log
 # takes two steps (two peak windows: one window moves the share by a few points), training one.
 if [ "${MOTIF_DRILL_BENCH:-1}" != 0 ] && due bench; then
   : >"$DIR/bench.txt"
-  for mode in train score; do
+  # train, score, then training with the opt-in bf16 LoRA products (train.bf16_lora).
+  for variant in "train f32" "score f32" "train bf16"; do
+    read -r mode lora <<<"$variant"
     before=$(wc -l <"$LOG")
     steps=1
     [ "$mode" = score ] && steps=2
-    phase bench "bench $mode" "$M" bench --config configs/bench/7b-4layers.yaml --mode $mode --steps $steps \
-      --no-bf16-deviation --set model.weights="$DIR/ckpt" --set model.config="$DIR/ckpt/config.json" \
-      --set model.dtype=bf16
+    name="bench $mode"
+    [ "$lora" = f32 ] || name="bench $mode, bf16 LoRA"
+    phase bench "$name" "$M" bench --config configs/bench/7b-4layers.yaml --mode $mode --steps $steps \
+      --lora-dtype $lora --no-bf16-deviation --set model.weights="$DIR/ckpt" \
+      --set model.config="$DIR/ckpt/config.json" --set model.dtype=bf16
     tail -n +$((before + 1)) "$LOG" | grep -v -E '^(info|warning):' >>"$DIR/bench.txt"
   done
 fi
