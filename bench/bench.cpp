@@ -209,10 +209,10 @@ class VariantRunner {
     loss_ = train::loss_settings(config, *session_.builder);
     if (train_) {
       model->train();
-      train::frozen_weights_to_heap(session_);  // as motif train
+      result_.frozen_weights = train::frozen_weights_to_heap(session_);  // as motif train
     } else {
       train::prepare_for_scoring(session_);  // as motif eval/score/rank: LoRA merged into fp32 weights
-      train::frozen_weights_to_heap(session_);  // as motif eval and serve
+      result_.frozen_weights = train::frozen_weights_to_heap(session_);  // as motif eval and serve
       if (bf16_lora) train::score_with_bf16_lora(session_, "bench --lora-dtype bf16");
     }
     const auto policy = opt.shards.empty() ? data::FeatureCachePolicy{}
@@ -554,6 +554,7 @@ std::string bench_report(const BenchResult& r) {
                    100 * r.peak_fraction, r.precision));
   line(fmt::format("| peak RSS | {} MB |", r.peak_rss_mb));
   if (!r.heap_pages.empty()) line(fmt::format("| heap | {}, {} MB on huge pages after the steps |", r.heap_pages, r.huge_pages_mb));
+  if (!r.frozen_weights.empty()) line(fmt::format("| frozen decoder weights | {} |", r.frozen_weights));
   if (r.world_size > 1) {
     line(fmt::format("| data-parallel | {} ranks; all-reduce {:.2f} MB of fp32 gradients per step in {:.4f} s "
                      "({:.1f}% of the step, {:.0f} MB/s); rates are the world's, the peak rank 0's × {} |",

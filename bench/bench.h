@@ -82,6 +82,7 @@ struct BenchResult {
   int64_t peak_rss_mb = 0;
   int64_t huge_pages_mb = 0;  // anonymous memory on transparent huge pages after the steps
   std::string heap_pages;     // what the heap runs on (cli/huge_page_heap.h); empty: not said
+  std::string frozen_weights; // train::frozen_weights_to_heap's account
   int world_size = 1;            // data-parallel ranks (1: one process)
   int64_t all_reduce_bytes = 0;  // fp32 gradient payload all-reduced per step
   // Data-parallel: one all-reduce of a large fp32 payload in the trainer's 25 MB buckets after the

@@ -50,7 +50,7 @@ motif_test(data_tests
 
 motif_test(train_tests
   SRCS train/schedule_test.cpp train/train_config_test.cpp train/trainer_test.cpp train/group_batch_test.cpp
-       train/feature_cache_test.cpp train/step_test.cpp
+       train/feature_cache_test.cpp train/step_test.cpp train/frozen_weights_test.cpp
   DEPS motif_eval motif_train)
 
 set(MOTIF_EVAL_TEST_SRCS eval/metrics_test.cpp eval/report_test.cpp eval/plot_test.cpp eval/ranking_test.cpp)

@@ -15,6 +15,7 @@
 #include "weights/checkpoint.h"
 #include "weights/safetensors.h"
 
+#include <cstdlib>
 #include <filesystem>
 #include <mutex>
 #include <set>
@@ -128,11 +129,17 @@ void select_trainable(Session& s) {
   }
 }
 
-void frozen_weights_to_heap(Session& s) {
-  if (distributed::world_from_env().local_world_size > 1) return;
+std::string frozen_weights_to_heap(Session& s) {
+  if (const char* v = std::getenv("MOTIF_HEAP_WEIGHTS"); v != nullptr && std::string(v) == "0") {
+    return "left as loaded (MOTIF_HEAP_WEIGHTS=0)";
+  }
+  if (const auto local = distributed::world_from_env().local_world_size; local > 1) {
+    return fmt::format("left as loaded ({} ranks on this host share the page cache)", local);
+  }
   auto& decoder = *s.model->language_model->model;
   model::pack_two_part_weights(decoder);              // q, k, v and gate, up: copied as packed
   model::copy_mapped_weights_to_heap(*decoder.layers);  // o_proj, down_proj
+  return "copied to the heap";
 }
 
 void prepare_for_scoring(Session& s) {

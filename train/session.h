@@ -54,7 +54,10 @@ void select_trainable(Session& session);
 // back). Ranks sharing a host (LOCAL_WORLD_SIZE > 1) keep the mapping: one page cache serves them
 // all, where heap copies would hold the weights once per rank. Call after select_trainable (what
 // trains stays as it is) and prepare_for_scoring (a merge replaces the weights), before the first forward.
-void frozen_weights_to_heap(Session& session);
+// MOTIF_HEAP_WEIGHTS=0 leaves them as loaded, for comparisons (training's unfused products then
+// read the mapping; scoring still packs q,k,v and gate,up at their first product). Returns what
+// was done, for reports: "copied to the heap", or why they were left as loaded.
+std::string frozen_weights_to_heap(Session& session);
 
 // For scoring only (motif eval/score/rank, bench score mode): eval mode, adapter dropout off, and
 // the adapter merged into the base weights (W ← W + s·B·A: one GEMM per projection) when they are

@@ -156,6 +156,17 @@ TEST(BenchCli, HeapRunsOnTransparentHugePagesUnlessTurnedOff) {
   }
 }
 
+// The report says where the frozen decoder weights were multiplied from: heap copies (as motif
+// train, eval and serve make them), or as loaded under MOTIF_HEAP_WEIGHTS=0 (for comparisons).
+TEST(BenchCli, ReportsWhereTheFrozenWeightsAre) {
+  const auto copied = bench("--mode train,score --steps 1 --set bench.warmup=0");
+  ASSERT_EQ(copied.code, 0) << copied.err;
+  EXPECT_THAT(copied.out, HasSubstr("| frozen decoder weights | copied to the heap |"));
+  const auto loaded = bench("--mode train --steps 1 --set bench.warmup=0", "MOTIF_HEAP_WEIGHTS=0");
+  ASSERT_EQ(loaded.code, 0) << loaded.err;
+  EXPECT_THAT(loaded.out, HasSubstr("| frozen decoder weights | left as loaded (MOTIF_HEAP_WEIGHTS=0) |"));
+}
+
 // One kernel on its reference beside the fused set; the causal blocks also change the FLOP count
 // (a 264-token prefix runs in 2 row blocks: fewer scores than the full causal matrix).
 TEST(BenchCli, WithoutKernelRunsThatKernelOnItsReference) {
