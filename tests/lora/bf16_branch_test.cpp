@@ -11,6 +11,7 @@
 #include "lora/lora_linear.h"
 #include "model/linear.h"
 #include "model/shared_input_linears.h"
+#include "tests/support/bf16_lora_linear.h"
 #include "tests/support/bf16_paths.h"
 #include "tests/support/test_support.h"
 
@@ -21,29 +22,10 @@ using test::on_each_bf16_path;
 
 at::Tensor rounded(const at::Tensor& x) { return test::rounded_to_bf16(x); }
 
-struct FrozenLinear {
-  model::Linear linear{nullptr};
-  std::shared_ptr<LoraDelta> delta;
-};
+using FrozenLinear = test::Bf16LoraLinear;
 
-// A frozen bf16 Linear in -> out with LoRA r 8, scaling 2 and a random B (so the branch counts).
-FrozenLinear frozen_bf16_linear(int64_t in, int64_t out, uint64_t seed) {
-  model::Linear lin(in, out, /*has_bias=*/false, at::TensorOptions().dtype(at::kFloat));
-  {
-    at::NoGradGuard no_grad;
-    lin->weight.normal_(0.0, 0.5);
-    lin->weight.set_data(lin->weight.to(at::kBFloat16));
-  }
-  lin->weight.requires_grad_(false);
-  auto delta = std::make_shared<LoraDelta>(*lin, 8, 2.0, 0.0, seed);
-  {
-    at::NoGradGuard no_grad;
-    delta->lora_B().normal_(0.0, 0.1);
-  }
-  lin->set_delta(delta);
-  lin->eval();
-  return {lin, delta};
-}
+// A frozen bf16 Linear in -> out with LoRA r 8, scaling 2 and a random B, in eval mode.
+FrozenLinear frozen_bf16_linear(int64_t in, int64_t out, uint64_t seed) { return test::bf16_lora_linear(in, out, seed); }
 
 // What the bf16 GEMM computes for the Linear after rounding (x̃ = round(x)).
 at::Tensor expected_output(const FrozenLinear& l, const at::Tensor& x) {
