@@ -13,8 +13,8 @@
 //
 // For training, opt in (train.bf16_lora) with set_bf16_products(true): the masters stay fp32 and
 // receive fp32 gradients, but every product of the branch — forward and backward — runs on the
-// bf16 GEMM: both operands rounded to bf16 (the factors once per call, the activations and the
-// incoming gradient at each product), products and sums in fp32, fp32 results. That is the
+// bf16 GEMM: both operands rounded to bf16 (the factors, the activations and the incoming
+// gradient once each per call), products and sums in fp32, fp32 results. That is the
 // precision of the reference recipe's bf16 training (LLaVA's DeepSpeed bf16 run holds the
 // adapter in bf16 with fp32 optimizer masters), not the fp32 branch's numbers (docs/training.md#bf16-lora).
 #pragma once
@@ -48,7 +48,8 @@ class LoraDelta : public model::LinearDelta {
   // BLAS thread (kernels/blas_threads.h). fp32 only; other dtypes add forward(x). The bf16
   // products (set_bf16_products, training) always take this path, whatever the kernel set.
   void add_to(at::Tensor& y, const at::Tensor& x) override;
-  // A, B and the scaling, unless dropout is active (training with dropout > 0).
+  // A, B and the scaling, unless dropout is active (training with dropout > 0) or training runs
+  // the bf16 products (they are add_to's alone).
   std::optional<model::LowRankFactors> low_rank() const override;
   // scaling · B·A [out, in] in fp32 (what merge adds to W).
   at::Tensor delta_weight() const;
