@@ -58,9 +58,9 @@ TORCH_MODULE(Linear);
 // `module` whose products run on a GEMM kernel (fp32_input_on_gemm) and whose weight is a view of
 // a checkpoint's mapping gets a heap copy of it now, and the mapping's pages are handed back. The
 // page cache backs a mapping with 4 KiB pages, the heap with 2 MiB ones (cli/huge_page_heap.h):
-// at 7B the products on the mapped o_proj and down_proj ran 2–21% slower. Not by default: on this
-// project's VMs the copy into fresh memory costs more than scoring one group saves
-// (docs/drill-7b.md).
+// at 7B the products on the mapped o_proj and down_proj ran 2–21% slower. A one-shot `score` or
+// `rank` does not call it: there the copy into fresh memory costs more than scoring one group
+// saves (docs/performance.md#huge-pages).
 void copy_mapped_weights_to_heap(torch::nn::Module& module);
 
 }  // namespace motif::model
